@@ -206,11 +206,27 @@ def _strain_operator(dn: np.ndarray, field_map: np.ndarray) -> np.ndarray:
     return np.stack([b[:, :, 0, 0], b[:, :, 1, 1], b[:, :, 0, 1] + b[:, :, 1, 0]], axis=2)
 
 
-def _plane_stress(E: float, nu: float) -> np.ndarray:
-    """Plane-stress elasticity ``(3, 3)``, MPa, engineering shear strain."""
-    return (
-        E / (1.0 - nu**2) * np.array([[1.0, nu, 0.0], [nu, 1.0, 0.0], [0.0, 0.0, 0.5 * (1.0 - nu)]])
-    )
+def _plane_stress(E: np.ndarray, nu: np.ndarray) -> np.ndarray:
+    """Plane-stress elasticity ``(n, 3, 3)`` per cell, MPa, engineering shear strain."""
+    c = np.zeros((E.shape[0], 3, 3))
+    c[:, 0, 0] = c[:, 1, 1] = 1.0
+    c[:, 0, 1] = c[:, 1, 0] = nu
+    c[:, 2, 2] = 0.5 * (1.0 - nu)
+    return (E / (1.0 - nu**2))[:, None, None] * c
+
+
+def _material(E, nu, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-cell ``(n,)`` E and ν from scalars or arrays, checked."""
+    E = _per_cell(E, n, "Young's modulus E")
+    nu = np.broadcast_to(np.asarray(nu, dtype=float), (n,))
+    bad = np.flatnonzero(~((nu > -1.0) & (nu < 0.5)))
+    if bad.size:
+        raise InputError(
+            f"shell Poisson's ratio must lie in (-1, 0.5), got {nu[bad[0]]}",
+            f"shell cells {bad[:20].tolist()}",
+            "check the material of the shell part",
+        )
+    return E, nu
 
 
 def _per_cell(value, n: int, name: str) -> np.ndarray:
@@ -250,8 +266,8 @@ def shell_stiffness(X: np.ndarray, thickness, E: float, nu: float) -> np.ndarray
     Args:
         X: ``(n, 3, 3)`` node coordinates, mm.
         thickness: ``(n,)`` or scalar shell thickness t, mm.
-        E: Young's modulus, MPa.
-        nu: Poisson's ratio.
+        E: ``(n,)`` or scalar Young's modulus, MPa.
+        nu: ``(n,)`` or scalar Poisson's ratio.
 
     Returns:
         ``(n, 18, 18)`` stiffness, N/mm (N·mm/rad for rotations), DOF order
@@ -262,11 +278,12 @@ def shell_stiffness(X: np.ndarray, thickness, E: float, nu: float) -> np.ndarray
     R, xl, area = _local_geometry(X)
     n = X.shape[0]
     t = _per_cell(thickness, n, "thickness")
+    E, nu = _material(E, nu, n)
     C = _plane_stress(E, nu)
     bm, bb = _local_operators(xl, area, _QP)
     w = area / 3.0
-    km = np.einsum("n,nqci,cd,nqdj->nij", w * t, bm, C, bm)
-    kb = np.einsum("n,nqci,cd,nqdj->nij", w * t**3 / 12.0, bb, C, bb)
+    km = np.einsum("n,nqci,ncd,nqdj->nij", w * t, bm, C, bm)
+    kb = np.einsum("n,nqci,ncd,nqdj->nij", w * t**3 / 12.0, bb, C, bb)
 
     # drilling penalty on mean nodal θz minus continuum rotation at the centroid
     dn_c = _dn_dx(xl, area, _CENTROID)[:, 0]
@@ -338,8 +355,8 @@ def shell_stress(X: np.ndarray, Ue: np.ndarray, thickness, E: float, nu: float) 
         X: ``(n, 3, 3)`` node coordinates, mm.
         Ue: ``(n, 18)`` element displacements, global frame, mm and rad.
         thickness: ``(n,)`` or scalar, mm.
-        E: Young's modulus, MPa.
-        nu: Poisson's ratio.
+        E: ``(n,)`` or scalar Young's modulus, MPa.
+        nu: ``(n,)`` or scalar Poisson's ratio.
 
     Returns:
         ``(n, 3, 3, 3)`` [cell, layer (bottom, mid, top), i, j] symmetric
@@ -349,13 +366,14 @@ def shell_stress(X: np.ndarray, Ue: np.ndarray, thickness, E: float, nu: float) 
     R, xl, area = _local_geometry(X)
     n = X.shape[0]
     t = _per_cell(thickness, n, "thickness")
+    E, nu = _material(E, nu, n)
     ul = np.einsum("nij,nj->ni", _rotation_18(R), np.asarray(Ue, dtype=float))
     bm, bb = _local_operators(xl, area, _CENTROID)
     eps = np.einsum("nci,ni->nc", bm[:, 0], ul[:, _MEM])
     kap = np.einsum("nci,ni->nc", bb[:, 0], ul[:, _BEN])
     z = np.array([-0.5, 0.0, 0.5])[None, :] * t[:, None]
     s = np.einsum(
-        "cd,nld->nlc", _plane_stress(E, nu), eps[:, None, :] + z[..., None] * kap[:, None, :]
+        "ncd,nld->nlc", _plane_stress(E, nu), eps[:, None, :] + z[..., None] * kap[:, None, :]
     )
     sl = np.zeros((n, 3, 3, 3))
     sl[..., 0, 0], sl[..., 1, 1] = s[..., 0], s[..., 1]

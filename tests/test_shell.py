@@ -317,6 +317,41 @@ def test_scordelis_lo_roof():
     assert abs(err[1]) < 0.02 and abs(err[2]) < 0.01, err
 
 
+def pinched_hemisphere(n: int) -> float:
+    """Pinched hemisphere with an 18° hole, quarter model: radial displacement under the load.
+
+    MacNeal & Harder (1985): R = 10, t = 0.04, E = 6.825e7, ν = 0.3, diametral
+    forces ±2 at the equator, 90° apart (±1 on the quarter).  The mesh is the
+    n x n grid of (azimuth 0..90°, latitude 0..72°); symmetry on x = 0 and y = 0,
+    uz held at one loaded node (the loads have no z resultant, so no reaction).
+    """
+    R, t, E, nu = 10.0, 0.04, 6.825e7, 0.3
+    p, tris = grid(n, n, np.pi / 2, np.deg2rad(72.0))
+    az, lat = p[:, 0], p[:, 1]
+    pts = R * np.column_stack([np.cos(lat) * np.cos(az), np.cos(lat) * np.sin(az), np.sin(lat)])
+    fixed = {}
+    for i in np.flatnonzero(az == 0):  # plane y = 0
+        fixed.update({6 * i + 1: 0.0, 6 * i + 3: 0.0, 6 * i + 5: 0.0})
+    for i in np.flatnonzero(az == az.max()):  # plane x = 0
+        fixed.update({6 * i: 0.0, 6 * i + 4: 0.0, 6 * i + 5: 0.0})
+    a = np.flatnonzero((az == 0) & (lat == 0))[0]
+    b = np.flatnonzero((az == az.max()) & (lat == 0))[0]
+    fixed[6 * a + 2] = 0.0
+    f = np.zeros(6 * len(pts))
+    f[6 * a], f[6 * b + 1] = 1.0, -1.0  # outward along x, inward along y
+    u = solve(pts, tris, t, E, nu, fixed, f)
+    assert abs(u[6 * a] + u[6 * b + 1]) < 1e-9 * abs(u[6 * a])  # the problem's symmetry
+    return u[6 * a]
+
+
+def test_pinched_hemisphere():
+    ref = 0.094  # MacNeal & Harder (1985)
+    # flat triangles converge slowly here (membrane locking in a bending-dominated
+    # shell): measured -3.5 % on 24 x 24 and -1.6 % on 32 x 32 (2048 triangles)
+    u = pinched_hemisphere(32)
+    assert abs(u / ref - 1) < 0.02, u
+
+
 # ---------------------------------------------------------------- beams and stress
 
 
@@ -371,3 +406,13 @@ def test_pure_bending_stress_top_bottom():
     # DKT reproduces constant curvature exactly: agreement to round-off
     np.testing.assert_allclose(sig, np.broadcast_to(expected, sig.shape), atol=1e-8 * s0)
     np.testing.assert_allclose(von_mises(sig[:, 2]), s0, rtol=1e-8)
+
+
+def test_per_cell_properties_and_bad_input():
+    X = np.random.default_rng(2).normal(size=(2, 3, 3))
+    k = shell_stiffness(X, [1.0, 2.0], [70e3, 210e3], [0.33, 0.3])
+    np.testing.assert_allclose(k[1], shell_stiffness(X[1:], 2.0, 210e3, 0.3)[0], rtol=1e-13)
+    with pytest.raises(InputError, match="thickness"):
+        shell_stiffness(X, [1.0, 0.0], 70e3, 0.3)
+    with pytest.raises(InputError, match="Poisson"):
+        shell_stiffness(X, 1.0, 70e3, 0.5)
