@@ -41,6 +41,7 @@ __all__ = [
     "shell_pressure_load",
     "shell_stiffness",
     "shell_stress",
+    "split_quads",
     "von_mises",
 ]
 
@@ -386,3 +387,33 @@ def von_mises(sigma: np.ndarray) -> np.ndarray:
     sigma = np.asarray(sigma, dtype=float)
     dev = sigma - np.trace(sigma, axis1=-2, axis2=-1)[..., None, None] * np.eye(3) / 3.0
     return np.sqrt(1.5 * np.einsum("...ij,...ij->...", dev, dev))
+
+
+def split_quads(points: np.ndarray, quads: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Split 4-node shell cells into two triangles each, along the shorter diagonal.
+
+    The node order (hence the normal) of each quad is kept; the shorter diagonal
+    gives the better-shaped pair and, for warped quads, the smaller fold.
+
+    Args:
+        points: ``(n_points, 3)`` coordinates, mm.
+        quads: ``(m, 4)`` node indices in VTK/meshio order (around the boundary).
+
+    Returns:
+        triangles ``(2 m, 3)`` and ``parent`` ``(2 m,)``, the quad of each triangle.
+    """
+    points = np.asarray(points, dtype=float)
+    q = np.asarray(quads, dtype=np.int64)
+    if q.ndim != 2 or q.shape[1] != 4:
+        raise InputError(
+            f"quadrilateral connectivity has shape {q.shape}, expected (m, 4)",
+            "split_quads",
+            "pass 4-node shell cells (quad), one per row",
+        )
+    ac = np.linalg.norm(points[q[:, 2]] - points[q[:, 0]], axis=1)
+    bd = np.linalg.norm(points[q[:, 3]] - points[q[:, 1]], axis=1)
+    use_ac = (ac <= bd)[:, None]
+    t1 = np.where(use_ac, q[:, [0, 1, 2]], q[:, [0, 1, 3]])
+    t2 = np.where(use_ac, q[:, [0, 2, 3]], q[:, [1, 2, 3]])
+    m = q.shape[0]
+    return np.concatenate([t1, t2]), np.concatenate([np.arange(m), np.arange(m)])

@@ -21,6 +21,7 @@ from fem.shell import (
     shell_pressure_load,
     shell_stiffness,
     shell_stress,
+    split_quads,
     von_mises,
 )
 
@@ -416,3 +417,13 @@ def test_per_cell_properties_and_bad_input():
         shell_stiffness(X, [1.0, 0.0], 70e3, 0.3)
     with pytest.raises(InputError, match="Poisson"):
         shell_stiffness(X, 1.0, 70e3, 0.5)
+
+
+def test_split_quads_keeps_orientation_and_area():
+    pts = np.array([[0, 0, 0], [4, 0, 0], [5, 3, 0], [0, 2, 0]], float)
+    tris, parent = split_quads(pts, np.array([[0, 1, 2, 3]]))
+    X = pts[tris]
+    np.testing.assert_allclose(shell_frames(X)[:, 2], [[0, 0, 1]] * 2)  # normal kept
+    area = 0.5 * np.linalg.norm(np.cross(X[:, 1] - X[:, 0], X[:, 2] - X[:, 0]), axis=1)
+    assert area.sum() == pytest.approx(11.0) and parent.tolist() == [0, 0]  # shoelace
+    assert set(tris[0]) & set(tris[1]) == {1, 3}  # diagonal 1-3 (4.47) beats 0-2 (5.83)
