@@ -1,0 +1,291 @@
+"""Linear static analysis: assemble → eliminate constraints → solve → recover → self-check.
+
+One call, :func:`analyse`, runs a :class:`fem.model.Model` and returns a frozen
+:class:`Solution`.  Every run checks the residual of the reduced system and the
+global equilibrium of reactions and applied loads (forces and moments about the
+origin), and diagnoses mechanisms instead of returning garbage.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from fem import connectors as conn
+from fem import elements, loads, solvers
+from fem.assembly import assemble_matrix, assemble_vector
+from fem.constraints import Elimination, eliminate
+from fem.dofs import DofMap
+from fem.errors import InputError, SolverError
+from fem.model import Model, NodalLoad, SurfaceLoad
+from fem.progress import Timer, null_timer
+
+CHUNK_CELLS = 40_000  # cells per assembly chunk: bounds the (chunk, m, m) work arrays
+
+
+@dataclass(frozen=True)
+class Solution:
+    """Results of a linear static run (full DOF vectors are ``(n_dofs,)``).
+
+    Attributes:
+        u: displacements/rotations, mm and rad.
+        f: applied loads (gravity included), N and N·mm.
+        reactions: support reactions on the structure (zero off supported DOFs).
+        displacement: ``(n_nodes, 3)`` mm; rotation ``(n_nodes, 3)`` rad (NaN on solid nodes).
+        stresses: ``{part: PartStress}``.
+        connector_forces: ``{name: (6,)}`` force/moment the connector applies on end b,
+            in the connector frame [fx fy fz mx my mz], N and N·mm.
+        connector_motion: ``{name: (6,)}`` relative motion of b w.r.t. a, connector frame.
+        checks: ``{"residual": ..., "equilibrium_error": ..., "energy_mJ": ...}``.
+    """
+
+    model: Model
+    dofmap: DofMap
+    elimination: Elimination
+    u: np.ndarray
+    f: np.ndarray
+    reactions: np.ndarray
+    displacement: np.ndarray
+    rotation: np.ndarray
+    stresses: dict
+    connector_forces: dict
+    connector_motion: dict
+    checks: dict
+    solver: dict
+    timings: dict
+
+
+def build_dofmap(model: Model) -> DofMap:
+    """3 DOFs on solid nodes, 6 on beam/shell nodes, reference points and connector ends."""
+    ndof = np.full(model.points.shape[0], 3, dtype=np.int64)
+    for p in model.parts:
+        if elements.n_comp(p) == 6:
+            ndof[p.cells.ravel()] = 6
+    rp = np.fromiter(model.reference_points.values(), dtype=np.int64)
+    ndof[rp] = 6
+    for c in model.connectors:
+        ndof[[c.a, c.b]] = 6
+    return DofMap.build(ndof)
+
+
+def assemble(
+    model: Model, dm: DofMap, timer: Timer | None = None
+) -> tuple[sp.csr_matrix, np.ndarray]:
+    """Global stiffness ``(n_dofs, n_dofs)`` N/mm and gravity load ``(n_dofs,)`` N."""
+    timer = timer or null_timer()
+    n = dm.n_dofs
+    K = sp.csr_matrix((n, n))
+    fg = np.zeros(n)
+    acc = None if model.gravity is None else np.asarray(model.gravity.acceleration, float)
+    for part in model.parts:
+        nc = elements.n_comp(part)
+        for s in range(0, part.cells.shape[0], CHUNK_CELLS):
+            cells = part.cells[s : s + CHUNK_CELLS]
+            X = model.points[cells]
+            dofs = dm.element_dofs(cells, nc)
+            K = K + assemble_matrix(elements.stiffness(part, X), dofs, n)
+            if acc is not None:
+                fg += assemble_vector(elements.body_load(part, X, acc), dofs, n)
+    K = K + _connector_springs(model, dm)
+    K = sp.csr_matrix(K)
+    K.sort_indices()
+    return K, fg
+
+
+def _connector_springs(model: Model, dm: DofMap) -> sp.csr_matrix:
+    """Elastic connector components: k Dᵀ D on [u_a θ_a u_b θ_b]."""
+    kes, dofs = [], []
+    for c in model.connectors:
+        if not c.stiffness:
+            continue
+        where = f"connector {c.name!r}"
+        R = conn.connector_frame(c.axis, c.axis_b, where)
+        _, sprung = conn.components(c.type, c.stiffness, where)
+        D = conn.relative_motion_matrix(model.points[c.a], model.points[c.b], R)
+        k = np.array([c.stiffness[conn.LOCAL_COMPONENTS[i]] for i in sprung])
+        kes.append(D[sprung].T @ (k[:, None] * D[sprung]))
+        dofs.append(np.concatenate([dm.offset[c.a] + np.arange(6), dm.offset[c.b] + np.arange(6)]))
+    if not kes:
+        return sp.csr_matrix((dm.n_dofs, dm.n_dofs))
+    return assemble_matrix(np.array(kes), np.array(dofs), dm.n_dofs)
+
+
+def load_vector(model: Model, dm: DofMap) -> np.ndarray:
+    """Applied point and surface loads ``(n_dofs,)`` (gravity comes from :func:`assemble`)."""
+    f = np.zeros(dm.n_dofs)
+    for ld in model.loads:
+        if isinstance(ld, NodalLoad):
+            f += loads.nodal_load(dm, ld)
+        elif isinstance(ld, SurfaceLoad):
+            f += loads.surface_load(dm, model.points, ld)
+    return f
+
+
+def resultant(
+    dm: DofMap, X: np.ndarray, v: np.ndarray, dofs: np.ndarray | None = None
+) -> np.ndarray:
+    """Force and moment about the origin ``(6,)`` of nodal vector ``v`` (optionally only ``dofs``)."""
+    node, comp = dm.node_of_dof()
+    w = v[: node.size]
+    if dofs is not None:
+        mask = np.zeros(node.size, bool)
+        mask[dofs[dofs < node.size]] = True
+        w = np.where(mask, w, 0.0)
+    F = np.zeros((dm.n_nodes, 6))
+    F[node, comp] = w
+    force = F[:, :3].sum(axis=0)
+    moment = np.cross(X, F[:, :3]).sum(axis=0) + F[:, 3:].sum(axis=0)
+    return np.concatenate([force, moment])
+
+
+def rigid_body_modes(dm: DofMap, X: np.ndarray) -> np.ndarray:
+    """``(n_dofs, 6)`` translations and small rotations about the centroid (AMG near-null space)."""
+    node, comp = dm.node_of_dof()
+    d = X - X.mean(axis=0)
+    B = np.zeros((dm.n_dofs, 6))
+    for j in range(3):  # six columns, each vectorised over all DOFs
+        B[: node.size, j] = comp == j
+        e = np.zeros(3)
+        e[j] = 1.0
+        rot = np.cross(e, d)  # (n_nodes, 3)
+        col = np.zeros(node.size)
+        tr = comp < 3
+        col[tr] = rot[node[tr], comp[tr]]
+        col[comp == 3 + j] = 1.0
+        B[: node.size, 3 + j] = col
+    return B
+
+
+def analyse(model: Model, solver: str = "auto", timer: Timer | None = None) -> Solution:
+    """Run the linear static analysis of ``model``.
+
+    Raises:
+        MechanismError: the constrained model can move without strain (names parts/joints).
+        SolverError: the residual or equilibrium check fails.
+    """
+    timer = timer or null_timer()
+    dm = build_dofmap(model)
+    n_el = sum(p.cells.shape[0] for p in model.parts)
+    with timer.stage("assemble", f"{n_el:,} elements, {dm.n_dofs:,} DOFs"):
+        K, fg = assemble(model, dm, timer)
+        f = fg + load_vector(model, dm)
+    with timer.stage("constraints"):
+        el = eliminate(model, dm)
+        T = el.T
+        Kr = (T.T @ K @ T).tocsr()
+        Kr.sort_indices()
+        fr = T.T @ (f - K @ el.g)
+    if Kr.shape[0] == 0:
+        raise InputError("every DOF is constrained: nothing to solve")
+    from fem import mechanism
+
+    with timer.stage("factorize", f"{Kr.shape[0]:,} unknowns"):
+        mechanism.check_structure(model, dm, el, Kr)
+        B = el.T.T @ rigid_body_modes(dm, model.points) if solver in ("amg", "auto") else None
+        try:
+            fac = solvers.factorize(Kr, solver, near_null=B)
+        except SolverError:
+            mechanism.diagnose(model, dm, el, K, Kr)  # raises MechanismError if it finds one
+            raise
+    with timer.stage("solve"):
+        ur = fac.solve(fr)
+        mechanism.check_conditioning(model, dm, el, K, Kr, fac)
+    u = el.expand(ur)
+    with timer.stage("recover"):
+        r = K @ u - f
+        lam = el.multipliers(r)
+        reactions = _support_reactions(model, el, lam)
+        checks = _checks(model, dm, el, Kr, fr, ur, f, reactions, K, u)
+        node, comp = dm.node_of_dof()
+        U = np.full((dm.n_nodes, 6), np.nan)
+        U[node, comp] = u[: node.size]
+        stresses = {}
+        for part in model.parts:
+            nc = elements.n_comp(part)
+            ue = U[part.cells][..., :nc]
+            stresses[part.name] = elements.stress(part, model.points[part.cells], ue)
+        cf, cm = _connector_results(model, dm, el, lam, U)
+    info = {"method": fac.method, **{k: v for k, v in fac.info.items() if k != "rtol"}}
+    return Solution(
+        model,
+        dm,
+        el,
+        u,
+        f,
+        reactions,
+        U[:, :3].copy(),
+        U[:, 3:].copy(),
+        stresses,
+        cf,
+        cm,
+        checks,
+        info,
+        dict(timer.timings),
+    )
+
+
+def _support_reactions(model: Model, el: Elimination, lam: np.ndarray) -> np.ndarray:
+    support_names = {s.name for s in model.supports}
+    is_support = np.array([el.names[o] in support_names for o in range(len(el.names))], bool)
+    R = np.zeros_like(lam)
+    if el.slaves.size:
+        sel = el.slaves[is_support[el.owner]]
+        R[sel] = -lam[sel]
+    return R
+
+
+def _checks(model, dm, el, Kr, fr, ur, f, reactions, K, u) -> dict:
+    res = np.linalg.norm(Kr @ ur - fr) / max(np.linalg.norm(fr), 1e-300)
+    X = model.points
+    L = float(np.linalg.norm(X.max(axis=0) - X.min(axis=0))) or 1.0
+    scale = np.array([1, 1, 1, 1 / L, 1 / L, 1 / L])
+    applied = resultant(dm, X, f) * scale
+    total = (resultant(dm, X, f) + resultant(dm, X, reactions)) * scale
+    denom = max(np.linalg.norm(applied), 1e-12 * np.abs(f).sum(), 1e-300)
+    eq = float(np.linalg.norm(total) / denom)
+    energy = 0.5 * float(u @ (K @ u))
+    checks = {
+        "residual": float(res),
+        "equilibrium_error": eq,
+        "strain_energy_mJ": energy,
+        "reaction_sum": resultant(dm, X, reactions).tolist(),
+        "applied_sum": resultant(dm, X, f).tolist(),
+    }
+    if not (res < 1e-6 and eq < 1e-6):
+        raise SolverError(
+            f"self-check failed: relative residual {res:.2e}, equilibrium error {eq:.2e} "
+            "(both should be < 1e-6); the model is probably ill-conditioned — check for "
+            "near-mechanisms (very soft connector springs) or try solver: pardiso"
+        )
+    return checks
+
+
+def _connector_results(model: Model, dm: DofMap, el: Elimination, lam: np.ndarray, U: np.ndarray):
+    forces: dict[str, list[float]] = {}
+    motion: dict[str, list[float]] = {}
+    A = el.A
+    X = model.points
+    for c in model.connectors:  # one pass per connector (few), vectorised inside
+        R = conn.connector_frame(c.axis, c.axis_b)
+        D = conn.relative_motion_matrix(X[c.a], X[c.b], R)
+        ue = np.concatenate([U[c.a], U[c.b]])
+        rel = D @ ue
+        motion[c.name] = rel.tolist()
+        F = np.zeros(6)
+        rows = el.connector_rows.get(c.name)
+        if rows is not None and rows.size:
+            # Constraint force on DOFs: −λ_s on the pivot, +A[s, m] λ_s on its masters.
+            v = np.zeros(dm.n_dofs)
+            v[rows] = -lam[rows]
+            v += A[rows].T @ lam[rows]
+            res = resultant(dm, X, v, el.connector_b_side[c.name])
+            # moment about x_b rather than the origin
+            res[3:] -= np.cross(X[c.b], res[:3])
+            F = np.concatenate([R.T @ res[:3], R.T @ res[3:]])
+        for comp, k in c.stiffness.items():
+            i = conn.LOCAL_COMPONENTS.index(comp)
+            F[i] += -k * rel[i]  # spring pulls b back towards a
+        forces[c.name] = F.tolist()
+    return forces, motion

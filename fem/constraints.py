@@ -1,0 +1,370 @@
+"""Constraints by elimination: supports, couplings and connectors → ``u = T ū + g``.
+
+Every constraint contributes *rows* ``u[s] = Σ_m A[s, m] u[m] + g0[s]`` that claim
+one DOF ``s`` each (master–slave, as Abaqus eliminates ``*EQUATION`` /
+coupling DOFs).  A DOF claimed twice is a :class:`ConstraintConflict` naming both
+claims.  Chains (a node coupled to a reference point that is itself fixed or
+joined by a connector) are resolved by substitution ``T = P + A T``, which
+terminates because the dependency graph is acyclic; a cycle is an error.
+
+Connectors whose end DOFs are already claimed (e.g. a hinge between two
+distributing-coupling reference points, the paper's passive joints) are written
+as general equations in the retained DOFs and eliminated by column-pivoted QR:
+the pivots become new slaves.
+
+The solver sees ``Tᵀ K T ū = Tᵀ (f − K g)`` (symmetric positive definite when the
+model is not a mechanism).  Constraint forces are recovered from the full
+residual ``r = K u − f``: with the rows written as ``C u = g``, ``C = E_S − A``,
+equilibrium ``K u + Cᵀ λ = f`` gives ``λ_S = −r_S + A_SSᵀ λ_S``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as la
+import scipy.sparse as sp
+
+from fem import connectors as conn
+from fem.dofs import COMPONENTS, DofMap
+from fem.errors import ConstraintConflict, InputError
+from fem.model import Model
+
+
+@dataclass(frozen=True)
+class Rows:
+    """Constraint rows of one named constraint.
+
+    Attributes:
+        slave: ``(m,)`` claimed DOFs.
+        g: ``(m,)`` constant part.
+        row / master / coef: ``(k,)`` COO entries of A (row indexes ``slave``).
+        name: constraint name for messages.
+    """
+
+    name: str
+    slave: np.ndarray
+    g: np.ndarray
+    row: np.ndarray
+    master: np.ndarray
+    coef: np.ndarray
+
+
+@dataclass(frozen=True)
+class Elimination:
+    """Result of constraint elimination.
+
+    Attributes:
+        T: ``(n_dofs, n_retained)`` CSR map.
+        g: ``(n_dofs,)`` constant part (prescribed displacements).
+        retained: ``(n_retained,)`` full DOF index of each reduced DOF.
+        slaves: ``(n_slaves,)`` eliminated DOFs, ``A`` ``(n_dofs, n_dofs)`` their raw rows.
+        owner: ``(n_slaves,)`` index into ``names`` of the constraint claiming each slave.
+        connector_rows: ``{connector name: slave DOFs of its equations}``.
+        connector_b_side: ``{connector name: full DOFs carrying side b}``.
+    """
+
+    T: sp.csr_matrix
+    g: np.ndarray
+    retained: np.ndarray
+    slaves: np.ndarray
+    A: sp.csr_matrix
+    owner: np.ndarray
+    names: tuple[str, ...]
+    connector_rows: dict[str, np.ndarray]
+    connector_b_side: dict[str, np.ndarray]
+
+    def expand(self, ur: np.ndarray) -> np.ndarray:
+        """Full DOF vector ``(n_dofs,)`` from reduced ``(n_retained,)``: u = T ū + g."""
+        return self.T @ ur + self.g
+
+    def multipliers(self, r: np.ndarray) -> np.ndarray:
+        """Row multipliers λ ``(n_dofs,)`` (non-zero on slaves) from the full residual ``r``.
+
+        The force a constraint applies on its slave DOF ``s`` is ``−λ_s`` and on a master
+        ``m`` it is ``+A[s, m] λ_s``; for a support row ``−λ_s`` is the reaction.
+        """
+        n = r.shape[0]
+        lam = np.zeros(n)
+        lam[self.slaves] = -r[self.slaves]
+        At = self.A.T.tocsr()
+        is_slave = np.zeros(n, bool)
+        is_slave[self.slaves] = True
+        base = lam.copy()
+        for _ in range(64):
+            new = base + (At @ lam) * is_slave
+            if np.allclose(new, lam, rtol=0, atol=1e-14 * (np.abs(new).max() + 1e-300)):
+                return new
+            lam = new
+        raise RuntimeError("constraint multipliers did not converge (cyclic constraints?)")
+
+
+def _skew_rows(d: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) matrices S with S θ = θ × d for each row of ``d`` (n, 3)."""
+    n = d.shape[0]
+    S = np.zeros((n, 3, 3))
+    # θ × d = (θy dz − θz dy, θz dx − θx dz, θx dy − θy dx)
+    S[:, 0, 1], S[:, 0, 2] = d[:, 2], -d[:, 1]
+    S[:, 1, 0], S[:, 1, 2] = -d[:, 2], d[:, 0]
+    S[:, 2, 0], S[:, 2, 1] = d[:, 1], -d[:, 0]
+    return S
+
+
+def support_rows(name: str, dm: DofMap, nodes: np.ndarray, comps, values) -> Rows:
+    """Prescribed values: slaves with no masters."""
+    nodes = np.asarray(nodes, dtype=np.int64)
+    comps = np.asarray(comps, dtype=np.int64)
+    try:
+        dofs = dm.index(nodes[:, None], comps[None, :]).ravel()
+    except ValueError as exc:
+        raise InputError(
+            f"support {name!r}: {exc}", fix="fix only ux, uy, uz on solid nodes"
+        ) from exc
+    g = np.broadcast_to(np.asarray(values, float)[None, :], (nodes.size, comps.size)).ravel()
+    e = np.zeros(0, np.int64)
+    return Rows(name, dofs, g.copy(), e, e, np.zeros(0))
+
+
+def kinematic_rows(
+    name: str, dm: DofMap, X: np.ndarray, ref: int, nodes: np.ndarray, comps
+) -> Rows:
+    """RBE2: u_n = u_ref + θ_ref × (x_n − x_ref); θ_n = θ_ref on 6-DOF nodes."""
+    nodes = np.asarray(nodes, dtype=np.int64)
+    nodes = nodes[nodes != ref]
+    comps = [int(c) for c in comps]
+    slaves, rows, masters, coefs = [], [], [], []
+    d = X[nodes] - X[ref]
+    S = _skew_rows(d)
+    count = 0
+    ref_dof = dm.offset[ref]
+    for c in comps:  # at most 6 passes, each vectorised over the nodes
+        if c < 3:
+            sel = np.arange(nodes.size)
+            s = dm.offset[nodes] + c
+            r_idx = count + sel
+            m = [np.full(sel.size, ref_dof + c)]
+            k = [np.ones(sel.size)]
+            r = [r_idx]
+            for j in range(3):
+                m.append(np.full(sel.size, ref_dof + 3 + j))
+                k.append(S[:, c, j])
+                r.append(r_idx)
+        else:
+            sel = np.nonzero(dm.ndof[nodes] == 6)[0]
+            s = dm.offset[nodes[sel]] + c
+            r_idx = count + np.arange(sel.size)
+            m, k, r = [np.full(sel.size, ref_dof + c)], [np.ones(sel.size)], [r_idx]
+        slaves.append(s)
+        rows += r
+        masters += m
+        coefs += k
+        count += s.size
+    r_all, m_all, k_all = np.concatenate(rows), np.concatenate(masters), np.concatenate(coefs)
+    keep = k_all != 0
+    slave = np.concatenate(slaves)
+    return Rows(name, slave, np.zeros(slave.size), r_all[keep], m_all[keep], k_all[keep])
+
+
+def distributing_rows(
+    name: str, dm: DofMap, X: np.ndarray, ref: int, nodes: np.ndarray, weights: np.ndarray
+) -> Rows:
+    """RBE3: the reference point follows the weighted least-squares rigid motion of the nodes.
+
+    With normalised weights w, centroid c, d_i = x_i − c, J = Σ w_i (|d_i|² I − d_i d_iᵀ):
+    θ = J⁻¹ Σ w_i d_i × u_i and u_ref = Σ w_i u_i + θ × (x_ref − c).  Only the nodes'
+    translations take part (Abaqus default for distributing couplings).
+    """
+    nodes = np.asarray(nodes, dtype=np.int64)
+    w = np.asarray(weights, float)
+    w = w / w.sum()
+    c = w @ X[nodes]
+    d = X[nodes] - c
+    J = np.einsum("i,ij,ik->jk", w, d, d)
+    J = np.trace(J) * np.eye(3) - J
+    ev = np.linalg.eigvalsh(J)
+    if ev[0] <= 1e-9 * max(ev[-1], 1e-300):
+        raise InputError(
+            f"distributing coupling {name!r}: its {nodes.size} nodes are collinear or coincident, "
+            "so the rotation of the reference point is undetermined",
+            fix="couple a surface (not a line or point) or use a kinematic coupling",
+        )
+    Jinv = np.linalg.inv(J)
+    # node i, comp k -> θ: Jinv @ (w_i [d_i]×) where [d]× u = d × u
+    dx = -_skew_rows(d)  # (−S) u = −(u × d) = d × u
+    R = np.einsum("jl,i,ilk->ijk", Jinv, w, dx)  # (n, 3 θ, 3 u)
+    e = X[ref] - c
+    # u_ref = Σ w_i u_i + θ × e = Σ (w_i I + S_e R_i) u_i with S_e θ = θ × e
+    Se = _skew_rows(e[None, :])[0]
+    U = w[:, None, None] * np.eye(3)[None] + np.einsum("jl,ilk->ijk", Se, R)
+    coef = np.concatenate([U, R], axis=1)  # (n, 6 ref comps, 3 node comps)
+    ref_dofs = dm.offset[ref] + np.arange(6)
+    node_dofs = dm.offset[nodes][:, None] + np.arange(3)  # (n, 3)
+    row = np.broadcast_to(np.arange(6)[None, :, None], coef.shape).ravel()
+    master = np.broadcast_to(node_dofs[:, None, :], coef.shape).ravel()
+    k = coef.ravel()
+    keep = k != 0
+    return Rows(name, ref_dofs, np.zeros(6), row[keep], master[keep], k[keep])
+
+
+def _resolve(
+    n: int, slave: np.ndarray, A: sp.csr_matrix, g0: np.ndarray, names_of_slave
+) -> tuple[sp.csr_matrix, np.ndarray, np.ndarray]:
+    """T (n, n_r) and g (n,) from raw rows by substitution T = P + A T."""
+    is_slave = np.zeros(n, bool)
+    is_slave[slave] = True
+    retained = np.nonzero(~is_slave)[0]
+    P = sp.csr_matrix(
+        (np.ones(retained.size), (retained, np.arange(retained.size))), shape=(n, retained.size)
+    )
+    T = P.copy()
+    g = g0.copy()
+    A_ss = A[:, is_slave] if False else A  # full A; rows only on slaves
+    for depth in range(64):
+        T_new = (P + A_ss @ T).tocsr()
+        g_new = g0 + A_ss @ g
+        T_new.eliminate_zeros()
+        diff = abs(T_new - T).max() if T_new.nnz or T.nnz else 0.0
+        if diff == 0 and np.array_equal(g_new, g):
+            return T_new, g_new, retained
+        T, g = T_new, g_new
+    # still changing after 64 substitutions: a cycle
+    chained = np.unique(A[slave].nonzero()[1])
+    chained = chained[is_slave[chained]]
+    who = sorted({names_of_slave(s) for s in chained[:20]})
+    raise InputError(
+        f"constraints depend on each other in a cycle (depth > {depth}): {', '.join(who)}",
+        fix="a reference point cannot be both coupled to a set and that set's master; break the loop",
+    )
+
+
+def eliminate(model: Model, dm: DofMap) -> Elimination:
+    """Build ``u = T ū + g`` from the model's supports, couplings and connectors."""
+    X = model.points
+    rows: list[Rows] = []
+    for s in model.supports:
+        rows.append(support_rows(s.name, dm, s.nodes, s.components, s.values))
+    for kc in model.kinematic_couplings:
+        rows.append(kinematic_rows(kc.name, dm, X, kc.reference, kc.nodes, kc.components))
+    for dc in model.distributing_couplings:
+        rows.append(distributing_rows(dc.name, dm, X, dc.reference, dc.nodes, dc.weights))
+
+    n = dm.n_dofs
+    names = tuple(r.name for r in rows)
+    slave = np.concatenate([r.slave for r in rows]) if rows else np.zeros(0, np.int64)
+    owner = (
+        np.concatenate([np.full(r.slave.size, i) for i, r in enumerate(rows)])
+        if rows
+        else np.zeros(0, np.int64)
+    )
+    _check_claims(dm, slave, owner, names)
+    A, g0 = _raw(n, rows, slave)
+    owner_of = np.full(n, -1)
+    owner_of[slave] = owner
+    T, g, retained = _resolve(n, slave, A, g0, lambda s: names[owner_of[s]])
+
+    conn_rows: dict[str, np.ndarray] = {}
+    conn_b: dict[str, np.ndarray] = {}
+    names_l = list(names)
+    A = A.tolil() if model.connectors else A
+    for c in model.connectors:
+        where = f"connector {c.name!r}"
+        R = conn.connector_frame(c.axis, c.axis_b, where)
+        locked, _ = conn.components(c.type, c.stiffness, where)
+        if not locked:
+            continue
+        D = conn.relative_motion_matrix(X[c.a], X[c.b], R)[locked]  # (k, 12)
+        end_dofs = np.concatenate([dm.offset[c.a] + np.arange(6), dm.offset[c.b] + np.arange(6)])
+        # Equations D [u_a; u_b] = 0 in retained DOFs: E ū = −D g_ends.
+        Tend = T[end_dofs]
+        E = (sp.csr_matrix(D) @ Tend).toarray()
+        rhs = -D @ g[end_dofs]
+        cols = np.nonzero(np.abs(E).max(axis=0) > 0)[0]
+        b_cols = np.nonzero(np.abs(T[end_dofs[6:]]).toarray().max(axis=0) > 0)[0]
+        conn_b[c.name] = retained[b_cols]
+        piv = _pick_pivots(E, cols, b_cols, where, c)
+        Ep = E[:, piv]
+        rest = np.setdiff1d(cols, piv)
+        # u_p = Ep⁻¹ (rhs − E_rest ū_rest)
+        Einv = np.linalg.inv(Ep)
+        coef = -Einv @ E[:, rest]
+        gp = Einv @ rhs
+        piv_full = retained[piv]
+        idx = len(names_l)
+        names_l.append(c.name)
+        for i, p in enumerate(piv_full):
+            nz = np.abs(coef[i]) > 1e-14 * np.abs(coef[i]).max(initial=1.0)
+            A[p, retained[rest[nz]]] = coef[i, nz]
+            g0[p] = gp[i]
+        slave = np.concatenate([slave, piv_full])
+        owner = np.concatenate([owner, np.full(piv_full.size, idx)])
+        conn_rows[c.name] = piv_full
+        # Incremental update of T: substitute the pivots.
+        keep = np.setdiff1d(np.arange(retained.size), piv)
+        Sub = sp.lil_matrix((retained.size, keep.size))
+        Sub[keep, np.arange(keep.size)] = 1.0
+        pos = np.full(retained.size, -1)
+        pos[keep] = np.arange(keep.size)
+        for i, p in enumerate(piv):
+            nz = np.abs(coef[i]) > 0
+            Sub[p, pos[rest[nz]]] = coef[i, nz]
+        gsub = np.zeros(retained.size)
+        gsub[piv] = gp
+        g = g + T @ gsub
+        T = (T @ Sub.tocsr()).tocsr()
+        retained = retained[keep]
+    A = sp.csr_matrix(A)
+    T.eliminate_zeros()
+    return Elimination(T, g, retained, slave, A, owner, tuple(names_l), conn_rows, conn_b)
+
+
+def _pick_pivots(E: np.ndarray, cols: np.ndarray, b_cols: np.ndarray, where: str, c) -> np.ndarray:
+    """Pivot columns for the connector equations, preferring DOFs of side b."""
+    k = E.shape[0]
+    for cand in (np.intersect1d(cols, b_cols), cols):
+        if cand.size < k:
+            continue
+        sub = E[:, cand]
+        _, Rq, perm = la.qr(sub, mode="economic", pivoting=True)
+        diag = np.abs(np.diag(Rq))
+        if diag.size >= k and diag[k - 1] > 1e-10 * diag[0]:
+            return np.sort(cand[perm[:k]])
+    raise InputError(
+        f"{where} ({c.type}) cannot be imposed: its locked relative motions are already fixed "
+        "by other constraints on both ends",
+        fix="remove the redundant support/coupling, or make the connector free in those components",
+    )
+
+
+def _raw(n: int, rows: list[Rows], slave: np.ndarray) -> tuple[sp.csr_matrix, np.ndarray]:
+    g0 = np.zeros(n)
+    if not rows:
+        return sp.csr_matrix((n, n)), g0
+    g0[slave] = np.concatenate([r.g for r in rows])
+    rr, mm, kk = [], [], []
+    for r in rows:
+        rr.append(r.slave[r.row])
+        mm.append(r.master)
+        kk.append(r.coef)
+    A = sp.csr_matrix((np.concatenate(kk), (np.concatenate(rr), np.concatenate(mm))), shape=(n, n))
+    return A, g0
+
+
+def _check_claims(dm: DofMap, slave: np.ndarray, owner: np.ndarray, names: tuple[str, ...]) -> None:
+    if slave.size == 0:
+        return
+    order = np.argsort(slave, kind="stable")
+    s = slave[order]
+    dup = np.nonzero(s[1:] == s[:-1])[0]
+    if dup.size == 0:
+        return
+    i = dup[0]
+    dof = int(s[i])
+    first, second = names[owner[order[i]]], names[owner[order[i + 1]]]
+    node, comp = dm.node_of_dof()
+    raise ConstraintConflict(
+        f"{dup.size} DOF(s) are claimed twice; first: node {int(node[dof])} {COMPONENTS[int(comp[dof])]} "
+        f"is claimed by both {first!r} and {second!r}",
+        fix="a DOF may be eliminated once: remove the support on coupled nodes, or take the node "
+        "out of one of the coupling sets",
+    )

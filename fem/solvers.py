@@ -1,0 +1,155 @@
+"""Sparse SPD solvers: one factorisation, many right-hand sides.
+
+Back-ends:
+
+* ``pardiso`` — MKL PARDISO, real SPD (mtype 2), upper triangle in CSR with sorted
+  indices (the fastest here: ~10 s for 300k DOFs);
+* ``amg`` — pyamg smoothed aggregation with the rigid-body modes as near-null
+  space, as a preconditioner for conjugate gradients (a third of the memory);
+* ``superlu`` — scipy's SuperLU, the fallback where MKL is unavailable (≈20× slower).
+
+``auto`` picks PARDISO while the estimated factor fits in memory, AMG beyond.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from fem.errors import SolverError
+
+Method = Literal["auto", "pardiso", "amg", "superlu"]
+
+
+def available_memory() -> int:
+    """Bytes of memory available now (psutil), or 8 GiB if unknown."""
+    try:
+        import psutil
+
+        return int(psutil.virtual_memory().available)
+    except Exception:  # psutil missing or unsupported platform
+        return 8 << 30
+
+
+def estimate_factor_bytes(K: sp.csr_matrix) -> int:
+    """Rough PARDISO memory for a 3D FE matrix: nnz(L) ≈ 12 · nnz(triu K) · (n/1e4)^(1/3).
+
+    Calibrated on TET10 cantilevers on this machine (benchmarks/bench_solid.py); it only
+    decides between direct and iterative, so ±50 % is good enough.
+    """
+    n = K.shape[0]
+    nnz = (K.nnz + n) // 2
+    return int(8 * 2.2 * 12 * nnz * max(n / 1e4, 1.0) ** (1 / 3))
+
+
+def choose(K: sp.csr_matrix, method: Method = "auto") -> str:
+    """The back-end that ``method`` resolves to for matrix ``K``."""
+    if method != "auto":
+        if method == "pardiso" and not _have_pardiso():
+            raise SolverError("solver 'pardiso' requested but pypardiso/MKL is not installed")
+        return method
+    if not _have_pardiso():
+        return "superlu" if K.shape[0] < 200_000 else "amg"
+    return "pardiso" if estimate_factor_bytes(K) < 0.7 * available_memory() else "amg"
+
+
+def _have_pardiso() -> bool:
+    try:
+        import pypardiso  # noqa: F401
+    except Exception:
+        return False
+    return True
+
+
+@dataclass
+class Factorization:
+    """A factored (or preconditioned) SPD matrix; ``solve`` takes ``(n,)`` or ``(n, k)``."""
+
+    method: str
+    K: sp.csr_matrix
+    info: dict = field(default_factory=dict)
+    _impl: object = None
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        t = time.perf_counter()
+        if self.method == "pardiso":
+            x = self._impl.solve(self._impl_A, b)
+        elif self.method == "superlu":
+            x = self._impl.solve(b)
+        else:
+            x = _amg_solve(self, b)
+        self.info["solve_s"] = self.info.get("solve_s", 0.0) + time.perf_counter() - t
+        return x
+
+
+def factorize(
+    K: sp.csr_matrix,
+    method: Method = "auto",
+    near_null: np.ndarray | None = None,
+    rtol: float = 1e-10,
+) -> Factorization:
+    """Factorise (or set up AMG for) the SPD matrix ``K`` ``(n, n)``.
+
+    Args:
+        near_null: ``(n, 6)`` rigid-body modes for AMG (ignored by direct solvers).
+        rtol: relative residual for the iterative path.
+    """
+    K = sp.csr_matrix(K)
+    m = choose(K, method)
+    t = time.perf_counter()
+    f = Factorization(m, K, {"rtol": rtol})
+    if m == "pardiso":
+        import pypardiso
+
+        upper = sp.triu(K, format="csr")
+        upper.sort_indices()
+        solver = pypardiso.PyPardisoSolver(mtype=2)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", sp.SparseEfficiencyWarning)
+            try:
+                solver.factorize(upper)
+            except Exception as exc:  # pypardiso raises PyPardisoError on zero pivots
+                raise SolverError(f"PARDISO factorisation failed: {exc}") from exc
+        f._impl = solver
+        f._impl_A = upper
+    elif m == "superlu":
+        f._impl = spla.splu(K.tocsc())
+    elif m == "amg":
+        import pyamg
+
+        B = near_null if near_null is not None else None
+        f._impl = pyamg.smoothed_aggregation_solver(
+            K, B=B, symmetry="hermitian", strength="symmetric", max_coarse=500
+        )
+    else:
+        raise SolverError(f"unknown solver {m!r}: use auto, pardiso, amg or superlu")
+    f.info["factorize_s"] = time.perf_counter() - t
+    return f
+
+
+def _amg_solve(f: Factorization, b: np.ndarray) -> np.ndarray:
+    M = f._impl.aspreconditioner(cycle="V")
+    cols = b[:, None] if b.ndim == 1 else b
+    out = np.empty_like(cols, dtype=float)
+    iters = []
+    for j in range(cols.shape[1]):  # one CG per load case (few)
+        count = [0]
+
+        def cb(_xk, count=count):
+            count[0] += 1
+
+        x, info = spla.cg(
+            f.K, cols[:, j], rtol=f.info["rtol"], atol=0.0, M=M, maxiter=2000, callback=cb
+        )
+        if info != 0:
+            raise SolverError(f"AMG-CG did not converge in {count[0]} iterations (info={info})")
+        out[:, j] = x
+        iters.append(count[0])
+    f.info["cg_iterations"] = iters
+    return out[:, 0] if b.ndim == 1 else out
