@@ -175,7 +175,18 @@ def _local_stiffness(
     return k
 
 
-def _prepare(X, E, G, A, Iy, Iz, J, Avy, Avz, orientation):
+def _prepare(
+    X: np.ndarray,
+    E: object,
+    G: object,
+    A: object,
+    Iy: object,
+    Iz: object,
+    J: object,
+    Avy: object,
+    Avz: object,
+    orientation: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
     """Frames, lengths and validated ``(n,)`` properties shared by the public functions."""
     R = beam_frames(X, orientation)
     X, length = _geometry(X)

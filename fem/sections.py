@@ -36,6 +36,8 @@ _N_ROUND_FIBRES = 32
 _N_SERIES = 50
 
 
+# eq=False: field-wise equality would compare the fibre arrays element-wise
+# (ambiguous truth value); sections are compared by identity.
 @dataclass(frozen=True, eq=False)
 class Section:
     """Cross-section properties in the local (y, z) axes.
@@ -83,6 +85,17 @@ class Section:
         fibres = np.array(self.fibres, dtype=float).reshape(-1, 2)
         fibres.setflags(write=False)
         object.__setattr__(self, "fibres", fibres)
+
+    def stiffness_props(self) -> dict[str, float]:
+        """``{A, Iy, Iz, J, Avy, Avz}`` as keyword arguments of :func:`fem.beam.beam_stiffness`."""
+        return {
+            "A": self.A,
+            "Iy": self.Iy,
+            "Iz": self.Iz,
+            "J": self.J,
+            "Avy": self.Avy,
+            "Avz": self.Avz,
+        }
 
 
 def _check_positive(where: str, **values: float) -> None:

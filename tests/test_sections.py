@@ -202,3 +202,15 @@ def test_bad_specs_raise_input_error(spec: dict, message: str) -> None:
 def test_non_mapping_spec() -> None:
     with pytest.raises(InputError, match="mapping"):
         section_from_spec(["tube", 20, 2], where="x")  # type: ignore[arg-type]
+
+
+def test_stiffness_props_keywords() -> None:
+    s = sections.hollow_rectangle(20.0, 30.0, 2.0)
+    assert s.stiffness_props() == {
+        "A": s.A,
+        "Iy": s.Iy,
+        "Iz": s.Iz,
+        "J": s.J,
+        "Avy": s.Avy,
+        "Avz": s.Avz,
+    }
