@@ -247,18 +247,21 @@ _MEM = np.array([[6 * a + c for c in (0, 1, 5)] for a in range(3)]).ravel()
 _BEN = np.array([[6 * a + c for c in (2, 3, 4)] for a in range(3)]).ravel()
 
 
-def _rotation_18(R: np.ndarray) -> np.ndarray:
-    """Block-diagonal ``(n, 18, 18)`` global → local DOF rotation (six 3×3 blocks R)."""
-    T = np.zeros((R.shape[0], 18, 18))
-    for b in range(6):
-        T[:, 3 * b : 3 * b + 3, 3 * b : 3 * b + 3] = R
-    return T
-
-
 def _local_operators(xl: np.ndarray, area: np.ndarray, lc: np.ndarray):
     """Membrane and bending strain operators ``(n, qp, 3, 9)`` at area coordinates lc."""
     dn = _dn_dx(xl, area, lc)
     return _strain_operator(dn, _allman_map(xl)), _strain_operator(dn, _dkt_map(xl))
+
+
+def _btdb(b: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """``Σ_q B_qᵀ D B_q`` for B ``(n, qp, 3, m)``, D ``(n, 3, 3)`` → ``(n, m, m)``.
+
+    Batched matmul (BLAS) rather than one multi-operand einsum, which numpy
+    would evaluate as a naive loop over every index.
+    """
+    n, nq, nc, m = b.shape
+    db = (d[:, None] @ b).reshape(n, nq * nc, m)
+    return b.reshape(n, nq * nc, m).transpose(0, 2, 1) @ db
 
 
 def shell_stiffness(X: np.ndarray, thickness, E: float, nu: float) -> np.ndarray:
@@ -283,8 +286,8 @@ def shell_stiffness(X: np.ndarray, thickness, E: float, nu: float) -> np.ndarray
     C = _plane_stress(E, nu)
     bm, bb = _local_operators(xl, area, _QP)
     w = area / 3.0
-    km = np.einsum("n,nqci,ncd,nqdj->nij", w * t, bm, C, bm)
-    kb = np.einsum("n,nqci,ncd,nqdj->nij", w * t**3 / 12.0, bb, C, bb)
+    km = _btdb(bm, C * (w * t)[:, None, None])
+    kb = _btdb(bb, C * (w * t**3 / 12.0)[:, None, None])
 
     # drilling penalty on mean nodal θz minus continuum rotation at the centroid
     dn_c = _dn_dx(xl, area, _CENTROID)[:, 0]
@@ -297,8 +300,10 @@ def shell_stiffness(X: np.ndarray, thickness, E: float, nu: float) -> np.ndarray
     kl = np.zeros((n, 18, 18))
     kl[:, _MEM[:, None], _MEM[None, :]] = km
     kl[:, _BEN[:, None], _BEN[None, :]] = kb
-    T = _rotation_18(R)
-    k = np.einsum("nki,nkl,nlj->nij", T, kl, T)
+    # Tᵀ K T as Rᵀ K_ab R on the 3×3 blocks, two pairwise contractions (measured
+    # faster than dense 18×18 batched matmuls and than a 3-operand einsum)
+    k = np.einsum("nki,nakbl->naibl", R, kl.reshape(n, 6, 3, 6, 3))
+    k = np.einsum("naibl,nlj->naibj", k, R).reshape(n, 18, 18)
     return 0.5 * (k + k.transpose(0, 2, 1))
 
 
@@ -368,7 +373,7 @@ def shell_stress(X: np.ndarray, Ue: np.ndarray, thickness, E: float, nu: float) 
     n = X.shape[0]
     t = _per_cell(thickness, n, "thickness")
     E, nu = _material(E, nu, n)
-    ul = np.einsum("nij,nj->ni", _rotation_18(R), np.asarray(Ue, dtype=float))
+    ul = np.einsum("nij,naj->nai", R, np.asarray(Ue, dtype=float).reshape(n, 6, 3)).reshape(n, 18)
     bm, bb = _local_operators(xl, area, _CENTROID)
     eps = np.einsum("nci,ni->nc", bm[:, 0], ul[:, _MEM])
     kap = np.einsum("nci,ni->nc", bb[:, 0], ul[:, _BEN])

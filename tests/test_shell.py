@@ -353,6 +353,35 @@ def test_pinched_hemisphere():
     assert abs(u / ref - 1) < 0.02, u
 
 
+def twisted_beam(nx: int, ny: int, direction: int) -> float:
+    """MacNeal & Harder (1985) twisted beam: tip displacement along the load.
+
+    L = 12, width 1.1, t = 0.32, E = 29e6, ν = 0.22, pretwisted 90° from the
+    clamped root (width along y) to the tip (width along z); unit tip load along
+    global ``direction`` (2 = z, in the plane of the tip; 1 = y, out of it),
+    shared by trapezoid weights; the weighted mean tip displacement is returned.
+    Each grid quad is warped, each triangle flat: a test of the facet rotations.
+    """
+    L, w, t, E, nu = 12.0, 1.1, 0.32, 29e6, 0.22
+    pts, tris, tip, root, wts = strip(nx, ny, L, w)
+    x, s = pts[:, 0], pts[:, 1] - w / 2
+    a = 0.5 * np.pi * x / L
+    pts = np.column_stack([x, s * np.cos(a), s * np.sin(a)])
+    f = np.zeros(6 * len(pts))
+    f[6 * tip + direction] = wts
+    u = solve(pts, tris, t, E, nu, {6 * i + c: 0.0 for i in root for c in range(6)}, f)
+    return float(np.sum(wts * u[6 * tip + direction]))
+
+
+@pytest.mark.parametrize(("direction", "ref"), [(2, 5.424e-3), (1, 1.754e-3)])
+def test_twisted_beam(direction, ref):
+    # 48 x 8: measured -0.52 % (in-plane) and -0.65 % (out-of-plane); the
+    # fine-mesh limit (96 x 8) stays -0.5 % stiff, this thick strip (t/w = 0.29)
+    # being at the edge of Kirchhoff theory, hence 1.5 %
+    u = twisted_beam(48, 8, direction)
+    assert abs(u / ref - 1) < 0.015, u
+
+
 # ---------------------------------------------------------------- beams and stress
 
 
