@@ -1,0 +1,5 @@
+import sys
+
+from fem.run import main
+
+sys.exit(main())

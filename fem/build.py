@@ -1,0 +1,179 @@
+"""Case (validated schema) + mesh → :class:`fem.model.Model`, with every name resolved.
+
+A set or reference point that does not exist is an error at the line of the case
+file that names it, listing the close matches and the available names.
+"""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+
+import numpy as np
+
+from fem import surface, yamlio
+from fem.case import Case
+from fem.dofs import COMPONENT_INDEX
+from fem.errors import InputError
+from fem.meshing import KIND_OF_CELL, MeshData, inward_normals, load_mesh
+from fem.model import (
+    Connector,
+    DistributingCoupling,
+    Gravity,
+    KinematicCoupling,
+    Model,
+    NodalLoad,
+    Part,
+    SurfaceLoad,
+    Support,
+)
+
+
+class Names:
+    """Resolves names to sets with error messages at the right line."""
+
+    def __init__(self, path: Path, lines: dict, mesh: MeshData, rps: dict[str, int]):
+        self.path, self.lines, self.mesh, self.rps = path, lines, mesh, rps
+
+    def where(self, *loc) -> str:
+        return yamlio.where(self.path, self.lines, loc)
+
+    def _missing(self, kind: str, name: str, have, loc) -> InputError:
+        close = difflib.get_close_matches(name, list(have), n=3)
+        hint = f"did you mean {', '.join(map(repr, close))}? " if close else ""
+        return InputError(
+            f"no {kind} named {name!r}",
+            self.where(*loc),
+            f"{hint}available: {', '.join(sorted(have)) or 'none'} "
+            "(gmsh physical group names in the mesh)",
+        )
+
+    def node_set(self, name: str, loc) -> np.ndarray:
+        if name in self.mesh.node_sets:
+            return self.mesh.node_sets[name]
+        if name in self.rps:
+            return np.array([self.rps[name]])
+        raise self._missing("node set", name, self.mesh.node_sets, loc)
+
+    def facet_set(self, name: str, loc) -> np.ndarray:
+        if name in self.mesh.facet_sets:
+            return self.mesh.facet_sets[name]
+        raise self._missing("facet set (surface group)", name, self.mesh.facet_sets, loc)
+
+    def rp(self, name: str, loc) -> int:
+        if name in self.rps:
+            return self.rps[name]
+        raise self._missing("reference point", name, self.rps, loc)
+
+
+def build_model(case: Case, path: Path, lines: dict, mesh: MeshData | None = None) -> Model:
+    """Resolve the case against its mesh (meshing it if needed) and build the model."""
+    path = Path(path)
+    if mesh is None:
+        mfile = (path.parent / case.mesh.file).resolve()
+        opts = {"order": case.mesh.order, "size": case.mesh.size, "size_min": case.mesh.size_min,
+                "threads": case.mesh.threads}
+        try:
+            mesh = load_mesh(mfile, **opts) if mfile.suffix.lower() in (".geo", ".step", ".stp", ".brep", ".igs", ".iges") else load_mesh(mfile)
+        except InputError as exc:
+            raise InputError(exc.what, yamlio.where(path, lines, ("mesh", "file")), exc.fix) from None
+    n_mesh = mesh.points.shape[0]
+    rp_xyz = np.array([r.at for r in case.reference_points], float).reshape(-1, 3)
+    rps = {r.name: n_mesh + i for i, r in enumerate(case.reference_points)}
+    if len(rps) != len(case.reference_points):
+        raise InputError("reference point names repeat", yamlio.where(path, lines, ("reference_points",)))
+    points = np.vstack([mesh.points, rp_xyz])
+    names = Names(path, lines, mesh, rps)
+
+    from materials import material_from_spec
+
+    parts = []
+    for i, ps in enumerate(case.parts):
+        loc = ("parts", i)
+        if ps.cells not in mesh.cell_sets:
+            raise names._missing("cell set", ps.cells, mesh.cell_sets, (*loc, "cells"))
+        ctype, cells = mesh.cell_sets[ps.cells]
+        kind = KIND_OF_CELL.get(ctype)
+        if kind is None:
+            raise InputError(f"cells of type {ctype} cannot form a part", names.where(*loc, "cells"))
+        mat = material_from_spec(ps.material, names.where(*loc, "material"))
+        section = orientation = thickness = None
+        if kind == "beam2":
+            if ps.section is None or ps.orientation is None:
+                raise InputError(f"part {ps.name!r} is made of line cells (beams): it needs section and orientation",
+                                 names.where(*loc), "e.g. section: {type: tube, outer_diameter: 20, wall: 2}, orientation: [0, 0, 1]")
+            from fem.sections import section_from_spec
+
+            spec = dict(ps.section)
+            spec.setdefault("nu", mat.nu) if spec.get("type") in ("circle", "tube", "rectangle", "hollow_rectangle", "i_section") else None
+            section = section_from_spec(spec, names.where(*loc, "section"))
+            orientation = np.asarray(ps.orientation, float)
+        elif kind == "tri3":
+            if ps.thickness is None:
+                raise InputError(f"part {ps.name!r} is made of triangles (shells): it needs thickness",
+                                 names.where(*loc), "add thickness: <mm>")
+            thickness = float(ps.thickness)
+        for key, val, ok in (("section", ps.section, kind == "beam2"), ("orientation", ps.orientation, kind == "beam2"),
+                             ("thickness", ps.thickness, kind == "tri3")):
+            if val is not None and not ok:
+                raise InputError(f"{key} does not apply to {kind} cells", names.where(*loc, key), f"remove {key}")
+        parts.append(Part(ps.name, kind, cells, mat, section, orientation, thickness))
+
+    supports = []
+    for i, s in enumerate(case.supports):
+        loc = ("supports", i)
+        nodes = names.node_set(s.nodes, (*loc, "nodes")) if s.nodes else np.array([names.rp(s.reference, (*loc, "reference"))])
+        comps = [COMPONENT_INDEX[c] for c in s.fix] + [COMPONENT_INDEX[c] for c in s.prescribed]
+        vals = [0.0] * len(s.fix) + list(s.prescribed.values())
+        supports.append(Support(s.name or f"support[{i}] ({s.nodes or s.reference})", nodes, tuple(comps), tuple(vals)))
+
+    kin, dist = [], []
+    for i, c in enumerate(case.couplings):
+        loc = ("couplings", i)
+        ref = names.rp(c.reference, (*loc, "reference"))
+        nodes = names.node_set(c.nodes, (*loc, "nodes"))
+        if c.type == "kinematic":
+            comps = tuple(COMPONENT_INDEX[d] for d in (c.dofs or ["ux", "uy", "uz", "rx", "ry", "rz"]))
+            kin.append(KinematicCoupling(c.name, ref, nodes, comps))
+        else:
+            if c.weighting == "area":
+                fac = names.facet_set(c.nodes, (*loc, "nodes"))
+                N, dA = surface.area_vectors(points[fac])
+                wa = np.einsum("eq,qa->ea", np.linalg.norm(dA, axis=2), N)
+                w = np.bincount(fac.ravel(), weights=wa.ravel(), minlength=points.shape[0])[nodes]
+            else:
+                w = np.ones(nodes.size)
+            dist.append(DistributingCoupling(c.name, ref, nodes, w))
+
+    connectors = []
+    for i, c in enumerate(case.connectors):
+        loc = ("connectors", i)
+        connectors.append(Connector(c.name, c.type, names.rp(c.a, (*loc, "a")), names.rp(c.b, (*loc, "b")),
+                                    np.asarray(c.axis, float), None if c.axis_b is None else np.asarray(c.axis_b, float),
+                                    dict(c.stiffness)))
+
+    loads, gravity = [], None
+    solid_cells = [p.cells for p in parts if p.kind in ("tet4", "tet10")]
+    for i, ld in enumerate(case.loads):
+        loc = ("loads", i)
+        nm = ld.name or f"load[{i}]"
+        if ld.type == "gravity":
+            if gravity is not None:
+                raise InputError("gravity given twice", names.where(*loc))
+            gravity = Gravity(np.asarray(ld.acceleration, float))
+        elif ld.type in ("force", "moment"):
+            nodes = names.node_set(ld.nodes, (*loc, "nodes")) if ld.nodes else np.array([names.rp(ld.reference, (*loc, "reference"))])
+            vec = np.asarray(ld.total, float)
+            total = np.concatenate([vec, np.zeros(3)]) if ld.type == "force" else np.concatenate([np.zeros(3), vec])
+            loads.append(NodalLoad(nm, nodes, total))
+        else:
+            fac = names.facet_set(ld.facets, (*loc, "facets"))
+            if ld.type == "traction":
+                loads.append(SurfaceLoad(nm, fac, total=np.asarray(ld.total, float)))
+            else:
+                if not solid_cells:
+                    raise InputError("pressure needs a solid part to orient the surface", names.where(*loc))
+                inward = inward_normals(fac, np.vstack([c[:, :4] for c in solid_cells]), points)
+                loads.append(SurfaceLoad(nm, fac, pressure=float(ld.value), inward=inward))
+    return Model(points, tuple(parts), dict(mesh.node_sets), dict(mesh.facet_sets), rps, tuple(supports),
+                 tuple(kin), tuple(dist), tuple(connectors), tuple(loads), gravity)

@@ -1,0 +1,78 @@
+"""Off-screen pictures of a solution (pyvista/VTK through EGL, no X server).
+
+Two images per run: von Mises stress on the deformed shape, and displacement
+magnitude; parts without stress contour (beams) are drawn as tubes.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from fem.analysis import Solution
+from fem.elements import von_mises
+
+
+def _grid(sol: Solution, scale: float):
+    import pyvista as pv
+
+    model = sol.model
+    vtk_type = {"tet4": pv.CellType.TETRA, "tet10": pv.CellType.QUADRATIC_TETRA,
+                "beam2": pv.CellType.LINE, "tri3": pv.CellType.TRIANGLE}
+    n = model.points.shape[0]
+    stress = np.zeros((n, 3, 3))
+    vm_cells = []
+    cells, types = [], []
+    for p in model.parts:
+        s = sol.stresses[p.name]
+        if s.nodal is not None:
+            stress[s.nodes] = s.nodal
+        k = p.cells.shape[1]
+        cells.append(np.hstack([np.full((p.cells.shape[0], 1), k), p.cells]).ravel())
+        types.append(np.full(p.cells.shape[0], vtk_type[p.kind], dtype=np.uint8))
+        vm_cells.append(s.cell_von_mises)
+    disp = np.nan_to_num(sol.displacement)
+    grid = pv.UnstructuredGrid(np.concatenate(cells), np.concatenate(types), model.points + scale * disp)
+    vm = von_mises(stress)
+    # beams have no nodal tensor: show their element value at their nodes
+    for p in model.parts:
+        if sol.stresses[p.name].nodal is None:
+            vm[p.cells.ravel()] = np.repeat(sol.stresses[p.name].cell_von_mises, p.cells.shape[1])
+    grid.point_data["von Mises [MPa]"] = vm
+    grid.point_data["|u| [mm]"] = np.linalg.norm(disp, axis=1)
+    return grid
+
+
+def auto_scale(sol: Solution) -> float:
+    """Deformation scale so the largest displacement shows as 5 % of the model size."""
+    X = sol.model.points
+    size = float(np.linalg.norm(X.max(axis=0) - X.min(axis=0)))
+    umax = float(np.nanmax(np.linalg.norm(sol.displacement, axis=1)))
+    return 0.05 * size / umax if umax > 0 else 1.0
+
+
+def render(sol: Solution, out_dir: Path, title: str, scale: float | None = None) -> list[Path]:
+    """Write ``von_mises.png`` and ``displacement.png`` into ``out_dir``; return the paths."""
+    os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+    import pyvista as pv
+
+    pv.OFF_SCREEN = True
+    scale = auto_scale(sol) if scale is None else scale
+    grid = _grid(sol, scale)
+    paths = []
+    for field, fname, cmap in (("von Mises [MPa]", "von_mises.png", "jet"), ("|u| [mm]", "displacement.png", "viridis")):
+        pl = pv.Plotter(off_screen=True, window_size=(1400, 900))
+        pl.set_background("white")
+        pl.add_mesh(grid, scalars=field, cmap=cmap, show_edges=False, line_width=4,
+                    scalar_bar_args={"title": field, "color": "black", "vertical": True})
+        pl.add_mesh(grid.outline(), color="grey")
+        pl.add_text(f"{title}\n{field}, deformation x{scale:.3g}", font_size=12, color="black")
+        pl.view_isometric()
+        pl.show_axes()
+        path = out_dir / fname
+        pl.screenshot(str(path))
+        pl.close()
+        paths.append(path)
+    return paths

@@ -1,0 +1,42 @@
+"""``report.md``: the run's numbers in a table a designer reads at a glance."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from fem.case import Case
+
+
+def _num(v, spec=".4g") -> str:
+    return "–" if v is None else format(v, spec)
+
+
+def write_report(path: Path, case: Case, res: dict, images: list[str]) -> None:
+    lines = [f"# {case.name}", ""]
+    if case.description:
+        lines += [case.description.strip(), ""]
+    lines += [
+        "| quantity | value |",
+        "| --- | --- |",
+        f"| tip displacement δ [mm] | {_num(res['tip_displacement_magnitude_mm'])} |",
+        f"| tip load F [N] | {_num(None if res['load_N'] is None else sum(x * x for x in res['load_N']) ** 0.5)} |",
+        f"| stiffness K = F/δ [N/mm] (eq. 11) | {_num(res['stiffness_N_per_mm'])} |",
+        f"| stiffness along the load F²/(F·δ) [N/mm] | {_num(res['stiffness_along_load_N_per_mm'])} |",
+        f"| peak von Mises [MPa] | {_num(res['von_mises_peak_MPa'])} |",
+        f"| DOFs / elements | {res['dofs']:,} / {res['elements']:,} |",
+        f"| solver | {res['solver'].get('method')} |",
+        f"| equilibrium error / residual | {res['equilibrium_error']:.1e} / {res['residual']:.1e} |",
+        "",
+        "| part | elements | peak von Mises [MPa] | of yield |",
+        "| --- | --- | --- | --- |",
+    ]
+    for name, vm in res["von_mises_peak_by_part_MPa"].items():
+        lines.append(f"| {name} | {res['elements_by_part'][name]:,} | {vm:.4g} | "
+                     f"{res['yield_utilisation_by_part'][name] * 100:.1f} % |")
+    if res.get("connector_forces"):
+        lines += ["", "| connector | fx fy fz [N] | mx my mz [N·mm] (connector frame, on end b) |", "| --- | --- | --- |"]
+        for name, f in res["connector_forces"].items():
+            lines.append(f"| {name} | {' '.join(f'{x:.4g}' for x in f[:3])} | {' '.join(f'{x:.4g}' for x in f[3:])} |")
+    lines += [""] + [f"![{img}]({img})" for img in images]
+    lines += ["", "Timings [s]: " + ", ".join(f"{k} {v:.2f}" for k, v in res["timings_s"].items()), ""]
+    path.write_text("\n".join(lines))

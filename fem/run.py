@@ -1,0 +1,116 @@
+"""``python -m fem.run CASE.yaml [--out DIR] [--set key=value ...]`` — the main job.
+
+Writes ``results.json``, ``model.vtu``, PNG images and ``report.md`` into
+``reports/<case name>/`` (or ``--out``) and prints a summary.  Bad input exits
+with status 2 and a message saying what, where and what to do; the output
+folder is written to a temporary sibling first and moved into place only when
+everything succeeded, so a failed run leaves nothing half-written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+from fem.errors import InputError, SolverError
+
+EXIT_INPUT = 2
+EXIT_SOLVER = 3
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m fem.run", description=__doc__.split("\n")[0])
+    p.add_argument("case", type=Path, help="case file (YAML)")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default reports/<case name>)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a case value by dotted path, e.g. --set mesh.size=3")
+    p.add_argument("--no-images", action="store_true", help="skip the PNG images")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    return p
+
+
+def summary_table(res: dict) -> str:
+    """A short fixed-width summary for the terminal."""
+    def fmt(v, spec):
+        return "-" if v is None else format(v, spec)
+
+    rows = [
+        ("case", res["case"]),
+        ("DOFs / elements", f"{res['dofs']:,} / {res['elements']:,}"),
+        ("solver", res["solver"].get("method", "?")),
+        ("tip displacement |δ|", f"{fmt(res['tip_displacement_magnitude_mm'], '.5g')} mm"),
+        ("tip load |F|", "-" if res["load_N"] is None else f"{sum(x * x for x in res['load_N']) ** 0.5:.5g} N"),
+        ("stiffness K = |F|/|δ|", f"{fmt(res['stiffness_N_per_mm'], '.5g')} N/mm"),
+        ("peak von Mises", f"{res['von_mises_peak_MPa']:.4g} MPa"),
+    ]
+    rows += [(f"  {k}", f"{v:.4g} MPa ({res['yield_utilisation_by_part'][k] * 100:.1f} % of yield)")
+             for k, v in res["von_mises_peak_by_part_MPa"].items()]
+    rows += [("equilibrium error", f"{res['equilibrium_error']:.2e}"), ("residual", f"{res['residual']:.2e}")]
+    w = max(len(r[0]) for r in rows)
+    return "\n".join(f"{a:<{w}}  {b}" for a, b in rows)
+
+
+def run(case_path: Path, out: Path | None = None, overrides: list[str] | None = None,
+        images: bool = True, quiet: bool = False) -> dict:
+    """Run one case end to end; return the results mapping. Raises InputError/SolverError."""
+    from fem import results
+    from fem.analysis import analyse
+    from fem.build import build_model
+    from fem.case import load_case
+    from fem.progress import Timer
+    from fem.report import write_report
+
+    timer = Timer(None if quiet else sys.stderr)
+    with timer.stage("read case"):
+        case, lines = load_case(case_path, overrides)
+    with timer.stage("mesh"):
+        model = build_model(case, case_path, lines)
+    sol = analyse(model, case.solver.method, timer)
+    res = results.results_dict(case, sol)
+    out = Path(out) if out is not None else Path("reports") / case.name
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        with timer.stage("write vtu"):
+            results.write_vtu(tmp / "model.vtu", sol)
+        pictures = []
+        if images and case.output.images:
+            with timer.stage("images"):
+                from fem.images import render
+
+                pictures = render(sol, tmp, case.name, case.output.deformation_scale)
+        res["timings_s"] = {k: round(v, 4) for k, v in timer.timings.items()}
+        (tmp / "results.json").write_text(json.dumps(res, indent=2) + "\n")
+        write_report(tmp / "report.md", case, res, [p.name for p in pictures])
+        if out.exists():
+            shutil.rmtree(out)
+        tmp.chmod(0o755)
+        tmp.rename(out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    res["output_dir"] = str(out)
+    return res
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        res = run(args.case, args.out, args.overrides, not args.no_images, args.quiet)
+    except InputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except SolverError as exc:
+        print(f"solver error: {exc}", file=sys.stderr)
+        return EXIT_SOLVER
+    print(summary_table(res))
+    print(f"\nwritten: {res['output_dir']}/ (results.json, model.vtu, report.md, images)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
