@@ -1,0 +1,413 @@
+"""Loader of the kinematic sections of the ATHENA case files (cases/athena*.yaml).
+
+Layout (lengths mm, angles degrees; see docs/kinematics.md)::
+
+    name: athena1
+    architecture: athena1            # or athena2
+    kinematics: {l: ..., l1: ..., ...}
+    pose: {psi: ..., theta: ..., phi: ..., l_ins: ...}
+    workspace:
+      grid: {x: [0, 300], y: [-500, 500], z: [-350, 0], step: 2}
+      required_volume: {type: cylinder, axis: [..], radius: .., depth: [.., ..]}
+      singularity_threshold: 100
+
+Parsing uses a :class:`yaml.SafeLoader` subclass (no arbitrary objects)
+that also records the line of every key, so that an error names file,
+line, field and what to change.  Validation is strict (pydantic v2,
+``extra='forbid'``): unknown keys and duplicate keys are errors.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from fem.errors import InputError
+from geometry.athena1 import Athena1Params
+from geometry.athena2 import Athena2Params
+from geometry.kinematics import Params, inverse_kinematics_pose, limit_violations
+from geometry.workspace import BoxVolume, ConeVolume, CylinderVolume, Grid, RequiredVolume
+
+Pos = Annotated[float, Field(gt=0)]
+Vec3 = tuple[float, float, float]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Kinematics1(_Strict):
+    """ATHENA-1 parameters, mm (paper eqs. 1-5 and §4)."""
+
+    l: Pos  # noqa: E741 -- the paper's symbol
+    l1: Pos
+    l3: Pos
+    l4: Pos
+    l5: Annotated[float, Field(ge=0)]
+    l01: float
+    l02: float
+    l03: float
+    l2min: Annotated[float, Field(ge=0)]
+    l2max: Pos
+    l_ins_max: Pos = 250.0
+    slider_reading: Literal["symmetric", "printed"] = "symmetric"
+
+    @model_validator(mode="after")
+    def _stroke(self) -> Kinematics1:
+        if self.l2max <= self.l2min:
+            raise ValueError(
+                f"l2max = {self.l2max} must exceed l2min = {self.l2min} (q3 stroke [l2min, l2max])"
+            )
+        return self
+
+
+class Kinematics2(_Strict):
+    """ATHENA-2 parameters: lengths mm, q3 limits degrees (paper eqs. 6-10 and §4)."""
+
+    l: Pos  # noqa: E741 -- the paper's symbol
+    l1: Pos
+    l2: Pos
+    l3: Pos
+    l4: Pos
+    l01: float
+    l02: float
+    l03: float
+    l0: float
+    l_ins_max: Pos = 250.0
+    q3_min: float = -45.0
+    q3_max: float = 45.0
+    slider_reading: Literal["symmetric", "printed"] = "symmetric"
+    eq10_reading: Literal["rail_axis", "printed"] = "rail_axis"
+    crank_branch: Literal["up", "down"] = "up"
+
+    @model_validator(mode="after")
+    def _window(self) -> Kinematics2:
+        if not 0.0 < self.q3_max - self.q3_min < 180.0:
+            raise ValueError(
+                "need 0 < q3_max - q3_min < 180 degrees (the crank window is tested as an arc)"
+            )
+        return self
+
+
+class PoseSpec(_Strict):
+    """Instrument pose: psi, theta, phi degrees; l_ins mm (eq. 5)."""
+
+    psi: float
+    theta: float
+    phi: float = 0.0
+    l_ins: Pos
+
+
+class GridSpec(_Strict):
+    """Tip grid of §4, mm."""
+
+    x: tuple[float, float] = (0.0, 300.0)
+    y: tuple[float, float] = (-500.0, 500.0)
+    z: tuple[float, float] = (-350.0, 0.0)
+    step: Pos = 2.0
+
+    @model_validator(mode="after")
+    def _order(self) -> GridSpec:
+        for name in ("x", "y", "z"):
+            lo, hi = getattr(self, name)
+            if hi < lo:
+                raise ValueError(
+                    f"{name} = [{lo}, {hi}]: the first bound must not exceed the second"
+                )
+        return self
+
+
+def _unit(v: Vec3) -> Vec3:
+    n = math.sqrt(sum(c * c for c in v))
+    if n == 0.0:
+        raise ValueError("axis must not be the zero vector")
+    return (v[0] / n, v[1] / n, v[2] / n)
+
+
+class BoxSpec(_Strict):
+    """Axis-aligned box in the RCM frame: corners min, max (mm)."""
+
+    type: Literal["box"]
+    min: Vec3
+    max: Vec3
+
+    @model_validator(mode="after")
+    def _order(self) -> BoxSpec:
+        if any(a > b for a, b in zip(self.min, self.max, strict=True)):
+            raise ValueError("every component of min must be <= the one of max")
+        return self
+
+
+class CylinderSpec(_Strict):
+    """Cylinder on an axis through the RCM.
+
+    axis: direction into the body; radius mm; depth [d0, d1] mm along the axis.
+    """
+
+    type: Literal["cylinder"]
+    axis: Vec3
+    radius: Pos
+    depth: tuple[float, float]
+
+    @model_validator(mode="after")
+    def _check(self) -> CylinderSpec:
+        _unit(self.axis)
+        if not 0.0 <= self.depth[0] < self.depth[1]:
+            raise ValueError("depth = [d0, d1] needs 0 <= d0 < d1 (mm along the axis from the RCM)")
+        return self
+
+
+class ConeSpec(_Strict):
+    """Cone with apex at the RCM.
+
+    axis: direction into the body; half_angle degrees in (0, 90); depth [d0, d1] mm.
+    """
+
+    type: Literal["cone"]
+    axis: Vec3
+    half_angle: Annotated[float, Field(gt=0, lt=90)]
+    depth: tuple[float, float]
+
+    @model_validator(mode="after")
+    def _check(self) -> ConeSpec:
+        _unit(self.axis)
+        if not 0.0 <= self.depth[0] < self.depth[1]:
+            raise ValueError("depth = [d0, d1] needs 0 <= d0 < d1 (mm along the axis from the RCM)")
+        return self
+
+
+VolumeSpec = Annotated[BoxSpec | CylinderSpec | ConeSpec, Field(discriminator="type")]
+
+
+class WorkspaceSpec(_Strict):
+    grid: GridSpec = GridSpec()
+    required_volume: VolumeSpec | None = None
+    singularity_threshold: Pos = 100.0
+
+
+class _CaseBase(_Strict):
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")]
+    pose: PoseSpec
+    workspace: WorkspaceSpec = WorkspaceSpec()
+
+
+class Case1Spec(_CaseBase):
+    architecture: Literal["athena1"]
+    kinematics: Kinematics1
+
+
+class Case2Spec(_CaseBase):
+    architecture: Literal["athena2"]
+    kinematics: Kinematics2
+
+
+_SPECS: dict[str, type[_CaseBase]] = {"athena1": Case1Spec, "athena2": Case2Spec}
+_TAGS: dict[str, type[BaseModel]] = {"box": BoxSpec, "cylinder": CylinderSpec, "cone": ConeSpec}
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Instrument pose, radians and mm."""
+
+    psi: float
+    theta: float
+    phi: float
+    l_ins: float
+
+
+@dataclass(frozen=True)
+class AthenaCase:
+    """A validated ATHENA case: parameters in code units (mm, rad)."""
+
+    name: str
+    architecture: Literal["athena1", "athena2"]
+    path: Path
+    params: Params
+    pose: Pose
+    grid: Grid
+    required_volume: RequiredVolume | None
+    singularity_threshold: float
+
+
+class _LineLoader(yaml.SafeLoader):
+    """SafeLoader that composes the node tree so key lines can be recorded."""
+
+
+def _lines(
+    node: yaml.Node, where: str, path: tuple = (), out: dict | None = None
+) -> dict[tuple, int]:
+    """Map each key path to its 1-based line.
+
+    Duplicate keys are rejected: SafeLoader would silently keep the last one.
+    """
+    out = {} if out is None else out
+    out.setdefault(path, node.start_mark.line + 1)
+    if isinstance(node, yaml.MappingNode):
+        seen: set = set()
+        for k, v in node.value:
+            key = k.value
+            if key in seen:
+                raise InputError(
+                    f"duplicate key '{key}'",
+                    f"{where}:{k.start_mark.line + 1}",
+                    "keep only one of the two entries",
+                )
+            seen.add(key)
+            out[(*path, key)] = k.start_mark.line + 1
+            _lines(v, where, (*path, key), out)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, v in enumerate(node.value):
+            _lines(v, where, (*path, i), out)
+    return out
+
+
+def read_yaml(path: Path) -> tuple[Any, dict[tuple, int]]:
+    """Safe-load a YAML file; returns (data, {key path: line})."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as e:
+        raise InputError(
+            f"cannot read case file: {e.strerror}", str(path), "check the path"
+        ) from None
+    loader = _LineLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            raise InputError(
+                "the case file is empty", str(path), "see cases/athena1.yaml for the layout"
+            )
+        lines = _lines(node, str(path))
+        data = loader.construct_document(node)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        line = f":{mark.line + 1}" if mark is not None else ""
+        raise InputError(
+            f"YAML syntax error: {getattr(e, 'problem', e)}", f"{path}{line}", "fix the YAML syntax"
+        ) from None
+    finally:
+        loader.dispose()
+    return data, lines
+
+
+def _allowed_keys(spec: type[BaseModel], loc: tuple) -> list[str]:
+    """Field names of the model that the parent of ``loc`` is validated against."""
+    cls: Any = spec
+    for part in loc[:-1]:
+        if isinstance(part, str) and part in _TAGS:
+            cls = _TAGS[part]
+        elif isinstance(part, str) and cls is not None and part in cls.model_fields:
+            ann = cls.model_fields[part].annotation
+            cls = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else None
+    return sorted(cls.model_fields) if cls is not None else []
+
+
+def _error(
+    spec: type[BaseModel], err: dict, src: Path, lines: dict[tuple, int]
+) -> tuple[str, str, str]:
+    """(what, where, fix) for one pydantic error."""
+    loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p in _TAGS))
+    key = loc
+    while key and key not in lines:
+        key = key[:-1]
+    where = f"{src}:{lines.get(key, 1)} ({'.'.join(map(str, loc)) or 'top level'})"
+    kind = err["type"]
+    if kind == "extra_forbidden":
+        allowed = _allowed_keys(spec, err["loc"])
+        close = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
+        hint = f"did you mean '{close[0]}'? " if close else ""
+        return f"unknown key '{loc[-1]}'", where, f"{hint}allowed keys here: {', '.join(allowed)}"
+    if kind == "missing":
+        return (
+            f"required field '{loc[-1]}' is missing",
+            where,
+            f"add '{loc[-1]}: <value>' (see docs/kinematics.md)",
+        )
+    msg = err["msg"].removeprefix("Value error, ")
+    got = err.get("input")
+    got_s = "" if isinstance(got, dict | list) else f" (got {got!r})"
+    return (
+        f"{msg}{got_s}",
+        where,
+        "lengths are mm and angles degrees; see docs/kinematics.md for each field",
+    )
+
+
+def _to_params(k: Kinematics1 | Kinematics2) -> Params:
+    if isinstance(k, Kinematics1):
+        return Athena1Params(**k.model_dump())
+    d = k.model_dump()
+    d["q3_min"], d["q3_max"] = math.radians(d["q3_min"]), math.radians(d["q3_max"])
+    return Athena2Params(**d)
+
+
+def _to_volume(v: BoxSpec | CylinderSpec | ConeSpec | None) -> RequiredVolume | None:
+    if v is None:
+        return None
+    if isinstance(v, BoxSpec):
+        return BoxVolume(v.min, v.max)
+    if isinstance(v, CylinderSpec):
+        return CylinderVolume(_unit(v.axis), v.radius, v.depth)
+    return ConeVolume(_unit(v.axis), math.radians(v.half_angle), v.depth)
+
+
+def load_case(path: str | Path) -> AthenaCase:
+    """Read and validate an ATHENA case file.
+
+    Raises:
+        InputError: naming file, line, field and the fix, for syntax errors,
+        unknown/duplicate/missing keys, bad values, or a pose that the
+        kinematics cannot reach within the joint limits.
+    """
+    src = Path(path)
+    data, lines = read_yaml(src)
+    if not isinstance(data, dict):
+        raise InputError(
+            "the case file must be a mapping of keys", f"{src}:1", "see cases/athena1.yaml"
+        )
+    arch = data.get("architecture")
+    if arch not in _SPECS:
+        raise InputError(
+            f"architecture must be one of {sorted(_SPECS)} (got {arch!r})",
+            f"{src}:{lines.get(('architecture',), 1)} (architecture)",
+            "set 'architecture: athena1' or 'architecture: athena2'",
+        )
+    spec_cls = _SPECS[arch]
+    try:
+        spec = spec_cls.model_validate(data)
+    except ValidationError as e:
+        errs = [_error(spec_cls, err, src, lines) for err in e.errors()]
+        what, where, fix = errs[0]
+        for w2, wh2, _ in errs[1:]:
+            what += f"\n  also {wh2}: {w2}"
+        raise InputError(what, where, fix) from None
+    params = _to_params(spec.kinematics)
+    p = spec.pose
+    pose = Pose(math.radians(p.psi), math.radians(p.theta), math.radians(p.phi), p.l_ins)
+    sol = inverse_kinematics_pose(params, pose.psi, pose.theta, pose.phi, pose.l_ins)
+    if not sol.valid[0]:
+        bad = limit_violations(params, sol.q[0]) or [
+            f"l_ins = {p.l_ins} mm must be in "
+            f"(0, min(l_ins_max = {params.l_ins_max}, l = {params.l}))"
+        ]
+        raise InputError(
+            "pose is not reachable: " + "; ".join(bad),
+            f"{src}:{lines.get(('pose',), 1)} (pose)",
+            "change psi/theta/l_ins (degrees, mm) or the kinematics parameters",
+        )
+    g = spec.workspace.grid
+    return AthenaCase(
+        name=spec.name,
+        architecture=arch,
+        path=src,
+        params=params,
+        pose=pose,
+        grid=Grid(g.x, g.y, g.z, g.step),
+        required_volume=_to_volume(spec.workspace.required_volume),
+        singularity_threshold=spec.workspace.singularity_threshold,
+    )

@@ -1,0 +1,252 @@
+"""ATHENA-1 / ATHENA-2 kinematics: public API (paper §2, eqs. 1-10).
+
+Instrument pose (psi, theta, phi, l_ins) <-> tip position E (RCM frame, mm)
+<-> active joints q = (q1, q2, q3, q4).  Inverse kinematics is closed form
+and vectorised over poses (:mod:`geometry.athena1`, :mod:`geometry.athena2`);
+forward kinematics is a vectorised damped Newton iteration on the inverse
+map; the singularity measure is the condition number of the (dimensionless)
+position Jacobian dq/dE.
+
+Angles are radians here, degrees only in case files.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from geometry import athena1, athena2
+from geometry.athena1 import Athena1Params, BoolArray, FloatArray
+from geometry.athena2 import Athena2Params
+
+Params = Athena1Params | Athena2Params
+
+
+def tip_from_pose(psi: FloatArray, theta: FloatArray, l_ins: FloatArray) -> FloatArray:
+    """Tip position E = -l_ins u, u the instrument direction of eq. (5).
+
+    Args: psi, theta (rad), l_ins (mm), broadcastable ``(n,)``.
+    Returns: ``(n, 3)`` mm.
+    """
+    psi, theta, l_ins = np.broadcast_arrays(
+        *(np.atleast_1d(np.asarray(v, float)) for v in (psi, theta, l_ins))
+    )
+    u = np.stack([np.cos(psi) * np.sin(theta), np.sin(psi) * np.sin(theta), np.cos(theta)], axis=1)
+    return -l_ins[:, None] * u
+
+
+def pose_from_tip(tip: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(psi, theta, l_ins) of the instrument through the RCM to tip ``(n, 3)``; rad, rad, mm."""
+    tip = np.atleast_2d(np.asarray(tip, float))
+    l_ins = np.linalg.norm(tip, axis=1)
+    u = -tip / np.where(l_ins > 0, l_ins, np.nan)[:, None]
+    return np.arctan2(u[:, 1], u[:, 0]), np.arccos(np.clip(u[:, 2], -1.0, 1.0)), l_ins
+
+
+def _module(params: Params):
+    if isinstance(params, Athena1Params):
+        return athena1
+    if isinstance(params, Athena2Params):
+        return athena2
+    raise TypeError(f"expected Athena1Params or Athena2Params, got {type(params).__name__}")
+
+
+@dataclass(frozen=True)
+class IKSolution:
+    """Inverse kinematics of n poses.
+
+    q: ``(n, 4)`` = (q1 mm, q2 mm, q3 [ATHENA-1: piston stroke mm; ATHENA-2:
+    crank angle rad], q4 rad); NaN where a root is complex.
+    valid: ``(n,)`` every joint real and within the §4 limits.
+    """
+
+    q: FloatArray
+    valid: BoolArray
+
+
+def inverse_kinematics(
+    params: Params, tip: FloatArray, phi: FloatArray | float = 0.0
+) -> IKSolution:
+    """Active joints for tip positions ``(n, 3)`` mm and tip rotations phi (rad).
+
+    Eqs. (1)-(5) (ATHENA-1) or (6)-(10) (ATHENA-2).  Eq. (4)/(9)
+    sin q4 = sin phi is taken on its principal branch q4 = phi (q4 is a
+    continuous rotation with no limit in §4).
+    """
+    tip = np.atleast_2d(np.asarray(tip, float))
+    q3, valid = _module(params).inverse_position(params, tip)
+    q4 = np.broadcast_to(np.asarray(phi, float), (tip.shape[0],))
+    return IKSolution(np.column_stack([q3, q4]), valid)
+
+
+def inverse_kinematics_pose(
+    params: Params, psi: FloatArray, theta: FloatArray, phi: FloatArray, l_ins: FloatArray
+) -> IKSolution:
+    """:func:`inverse_kinematics` from the instrument pose (rad, rad, rad, mm), eq. (5)."""
+    return inverse_kinematics(params, tip_from_pose(psi, theta, l_ins), phi)
+
+
+def valid_tips(params: Params, tip: FloatArray) -> BoolArray:
+    """``(n,)`` True where the tip ``(n, 3)`` is reachable within every joint limit (§4)."""
+    return _module(params).valid_position(params, np.atleast_2d(np.asarray(tip, float)))
+
+
+def _q_scale(params: Params) -> FloatArray:
+    """Scale making (q1, q2, q3) all mm: ATHENA-2's crank angle times l2 (arc of the crank end)."""
+    return np.array([1.0, 1.0, params.l2 if isinstance(params, Athena2Params) else 1.0])
+
+
+def position_jacobian(params: Params, tip: FloatArray, step: float = 1e-3) -> FloatArray:
+    """Dimensionless position Jacobian J[k, i, j] = d q_i / d E_j, ``(n, 3, 3)``.
+
+    Central differences with ``step`` mm (truncation ~ step^2 |q'''|,
+    rounding ~ 1e-16 |q| / step: both < 1e-8 for mm-size links).  q3 of
+    ATHENA-2 is scaled by l2 so that every row is mm/mm.  NaN where a
+    perturbed tip leaves the real domain.
+    """
+    tip = np.atleast_2d(np.asarray(tip, float))
+    n = tip.shape[0]
+    offsets = step * np.eye(3)
+    # One IK call on all 6 n perturbed tips (vectorised, no loop over poses).
+    pert = np.concatenate([tip[None] + offsets[:, None], tip[None] - offsets[:, None]]).reshape(
+        -1, 3
+    )
+    q, _ = _module(params).inverse_position(params, pert)
+    q = (q * _q_scale(params)).reshape(2, 3, n, 3)
+    return np.transpose((q[0] - q[1]) / (2.0 * step), (1, 2, 0))
+
+
+def condition_number(params: Params, tip: FloatArray) -> FloatArray:
+    """Singularity measure per pose: 2-norm condition number of :func:`position_jacobian`, ``(n,)``.
+
+    Large values mean nearness to a singularity (serial: a joint rate that
+    does not move the tip; parallel: a tip motion with locked joints);
+    ``inf`` where the Jacobian is not finite.
+    """
+    J = position_jacobian(params, tip)
+    ok = np.all(np.isfinite(J), axis=(1, 2))
+    out = np.full(J.shape[0], np.inf)
+    if ok.any():
+        sv = np.linalg.svd(J[ok], compute_uv=False)
+        with np.errstate(divide="ignore"):
+            out[ok] = sv[:, 0] / sv[:, -1]
+    return out
+
+
+@dataclass(frozen=True)
+class FKSolution:
+    """Forward kinematics of n joint vectors.
+
+    tip ``(n, 3)`` mm; psi, theta, phi rad and l_ins mm ``(n,)``;
+    converged ``(n,)``; residual ``(n,)`` = |q(tip) - q| in mm (q3 scaled).
+    """
+
+    tip: FloatArray
+    psi: FloatArray
+    theta: FloatArray
+    phi: FloatArray
+    l_ins: FloatArray
+    converged: BoolArray
+    residual: FloatArray
+
+
+def forward_kinematics(
+    params: Params,
+    q: FloatArray,
+    start: FloatArray,
+    *,
+    tol: float = 1e-9,
+    max_iter: int = 60,
+) -> FKSolution:
+    """Tip from active joints by damped Newton on the inverse map, vectorised.
+
+    Solves q_pos(E) = (q1, q2, q3) for E, starting at ``start`` tips
+    ``(n, 3)`` (or ``(3,)`` for all), with a backtracking line search that
+    rejects steps leaving the real domain or not reducing |residual|; the
+    iteration therefore stays in the assembly mode of the IK (s >= 0, the
+    chosen crank branch).  phi = q4 (eq. 4).
+
+    Args:
+        q: ``(n, 4)`` joints as returned by :func:`inverse_kinematics`.
+        start: initial tips, mm; any reachable tip works.
+        tol: residual tolerance, mm.
+    """
+    q = np.atleast_2d(np.asarray(q, float))
+    n = q.shape[0]
+    scale = _q_scale(params)
+    target = q[:, :3] * scale
+    E = np.array(np.broadcast_to(np.asarray(start, float), (n, 3)))
+    inv = _module(params).inverse_position
+
+    def residual(points: FloatArray) -> FloatArray:
+        return inv(params, points)[0] * scale - target
+
+    r = residual(E)
+    rn = np.linalg.norm(r, axis=1)
+    active = np.isfinite(rn) & (rn > tol)
+    for _ in range(max_iter):
+        if not active.any():
+            break
+        idx = np.flatnonzero(active)
+        J = position_jacobian(params, E[idx])
+        good = np.all(np.isfinite(J), axis=(1, 2)) & (np.abs(np.linalg.det(J)) > 1e-14)
+        dE = np.zeros((idx.size, 3))
+        dE[good] = -np.linalg.solve(J[good], r[idx[good]][:, :, None])[:, :, 0]
+        t = np.ones(idx.size)
+        accepted = np.zeros(idx.size, bool)
+        for _halving in range(40):  # loop over step sizes, not over poses
+            trial = idx[~accepted]
+            cand = E[trial] + t[~accepted, None] * dE[~accepted]
+            rc = residual(cand)
+            rcn = np.linalg.norm(rc, axis=1)
+            ok = np.isfinite(rcn) & (rcn < rn[trial])
+            E[trial[ok]], r[trial[ok]], rn[trial[ok]] = cand[ok], rc[ok], rcn[ok]
+            sub = np.flatnonzero(~accepted)
+            accepted[sub[ok]] = True
+            t[~accepted] *= 0.5
+            if accepted.all():
+                break
+        # No acceptable step (stuck or singular J): stop that pose, it is reported unconverged.
+        active[idx[~accepted]] = False
+        active &= rn > tol
+    psi, theta, l_ins = pose_from_tip(E)
+    return FKSolution(E, psi, theta, q[:, 3].copy(), l_ins, rn <= tol, rn)
+
+
+def limit_violations(params: Params, q: FloatArray) -> list[str]:
+    """Human-readable list of the joints of one pose ``(4,)`` that are complex or out of limits."""
+    names = ["q1", "q2", "q3"]
+    unit = ["mm", "mm", "deg" if isinstance(params, Athena2Params) else "mm"]
+    conv = [1.0, 1.0, 180.0 / np.pi if isinstance(params, Athena2Params) else 1.0]
+    out = []
+    for i in range(3):  # three named joints of one pose, not a loop over poses
+        v, lo, hi = q[i] * conv[i], params.q_lower[i] * conv[i], params.q_upper[i] * conv[i]
+        if not np.isfinite(v):
+            out.append(f"{names[i]} has no real solution")
+        elif not lo <= v <= hi:
+            out.append(f"{names[i]} = {v:.3f} {unit[i]} outside [{lo:.3f}, {hi:.3f}]")
+    return out
+
+
+def joint_positions(
+    params: Params, psi: float, theta: float, phi: float, l_ins: float
+) -> dict[str, FloatArray]:
+    """Key joint points at one pose: name -> ``(3,)`` mm, RCM frame.
+
+    Names: carriage_1, carriage_2, apex, slider, P, RCM, tip, plus
+    cylinder_end (ATHENA-1 piston) or crank_end (ATHENA-2 crank).  phi does
+    not move any of these points (q4 spins the instrument about its axis).
+
+    Raises:
+        ValueError: the pose is not reachable within the joint limits.
+    """
+    del phi
+    tip = tip_from_pose(psi, theta, l_ins)
+    sol = inverse_kinematics(params, tip)
+    if not sol.valid[0]:
+        bad = limit_violations(params, sol.q[0]) or [
+            f"l_ins = {l_ins} mm outside (0, {params.l_ins_max})"
+        ]
+        raise ValueError("pose not reachable: " + "; ".join(bad))
+    return {k: v[0] for k, v in _module(params).joint_points(params, tip).items()}
