@@ -205,7 +205,8 @@ def analyse(model: Model, solver: str = "auto", timer: Timer | None = None) -> S
         for part in model.parts:
             nc = elements.n_comp(part)
             ue = U[part.cells][..., :nc]
-            stresses[part.name] = elements.stress(part, model.points[part.cells], ue)
+            acc = None if model.gravity is None else model.gravity.acceleration
+            stresses[part.name] = elements.stress(part, model.points[part.cells], ue, acc)
         cf, cm = _connector_results(model, dm, el, lam, U)
     info = {"method": fac.method, **{k: v for k, v in fac.info.items() if k != "rtol"}}
     return Solution(

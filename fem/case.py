@@ -41,7 +41,6 @@ class PartSpec(Strict):
     section: dict[str, Any] | None = None
     orientation: Vec3 | None = None
     thickness: float | None = Field(default=None, gt=0)
-    element: Literal["tet4", "tet10"] | None = None  # force TET4 from a TET10 mesh: no
 
 
 class ReferencePointSpec(Strict):

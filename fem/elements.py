@@ -94,8 +94,14 @@ def body_load(part: Part, X: np.ndarray, acceleration: np.ndarray) -> np.ndarray
     raise ValueError(f"unknown element kind {part.kind!r}")
 
 
-def stress(part: Part, X: np.ndarray, ue: np.ndarray) -> PartStress:
-    """Stress recovery; ``ue`` ``(n_cells, n_nodes, n_comp)``."""
+def stress(
+    part: Part, X: np.ndarray, ue: np.ndarray, acceleration: np.ndarray | None = None
+) -> PartStress:
+    """Stress recovery; ``ue`` ``(n_cells, n_nodes, n_comp)``.
+
+    ``acceleration`` (gravity, mm/s²) lets beams subtract the fixed-end forces of their own
+    weight, without which the end moments of a self-loaded beam would be wrong.
+    """
     m = part.material
     cells = part.cells
     if part.kind in solid.ELEMENTS:
@@ -110,6 +116,9 @@ def stress(part: Part, X: np.ndarray, ue: np.ndarray) -> PartStress:
         from fem import beam
 
         s = part.section
+        line_load = None
+        if acceleration is not None:
+            line_load = m.density * s.A * np.asarray(acceleration, float)
         vm = beam.beam_von_mises(
             X,
             ue.reshape(ue.shape[0], -1),
