@@ -200,6 +200,26 @@ def inverse_position(p: Athena1Params, tip: FloatArray) -> tuple[FloatArray, Boo
     return q, valid
 
 
+def constraint_residual(p: Athena1Params, P: FloatArray, q: FloatArray) -> FloatArray:
+    """Residuals f1..f3 of eqs. (1)-(3) at outer ends P ``(n, 3)`` for joints q ``(n, >=3)``.
+
+    With q known every square root of eqs. (2)-(3) is a constant, so f is
+    smooth in P (unlike the inverse map, whose sqrt folds at the workspace
+    boundary): this is what the numerical forward kinematics solves.
+    f2, f3 are divided by twice the corresponding length so all three are mm.
+    """
+    a, s = carriage_coordinates(q[:, 0], q[:, 1], p.slider_reading)
+    h = _sqrt_real(p.l1**2 - s**2)
+    cs = _sqrt_real(p.l3**2 - s**2)
+    L = q[:, 2] + p.l2min + p.l5
+    dx, dz = P[:, 0] - p.l01, P[:, 2] - p.l03
+    R = np.hypot(dx, dz)
+    f1 = p.l02 + a - P[:, 1]
+    f2 = ((p.l4 + h) ** 2 - dz**2 - dx**2) / (2.0 * (p.l4 + h))
+    f3 = (L**2 - (dx - p.l4 * dx / R + cs) ** 2 - (dz - p.l4 * dz / R) ** 2) / (2.0 * L)
+    return np.stack([f1, f2, f3], axis=1)
+
+
 def valid_position(p: Athena1Params, tip: FloatArray) -> BoolArray:
     """Validity mask of :func:`inverse_position` (workspace scans)."""
     return inverse_position(p, tip)[1]

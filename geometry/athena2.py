@@ -149,6 +149,35 @@ def inverse_position(p: Athena2Params, tip: FloatArray) -> tuple[FloatArray, Boo
     return q, valid
 
 
+def constraint_residual(p: Athena2Params, P: FloatArray, q: FloatArray) -> FloatArray:
+    """Residuals f1..f3 of eqs. (6)-(8) (as read, module docstring) at P ``(n, 3)``, mm.
+
+    Smooth in P for known q (see :func:`geometry.athena1.constraint_residual`);
+    f2 is divided by 2 (l4 + h), f3 by 2 l2.
+    """
+    a, s = carriage_coordinates(q[:, 0], q[:, 1], p.slider_reading)
+    h = _sqrt_real(p.l1**2 - s**2)
+    s10 = 0.5 * (q[:, 1] - q[:, 0])
+    cx, cz = p.eq10_centre
+    t1 = np.hypot(P[:, 0] - cx, P[:, 2] - cz)
+    sin_t3, cos_t3 = (P[:, 0] - cx) / t1, (P[:, 2] - cz) / t1
+    t2 = _sqrt_real(p.l3**2 - s10**2) - p.l2 * np.cos(q[:, 2])
+    f1 = p.l02 + a - P[:, 1]
+    f2 = ((p.l4 + h) ** 2 - (P[:, 2] - p.l03) ** 2 - (P[:, 0] - p.l01) ** 2) / (2.0 * (p.l4 + h))
+    f3 = (
+        ((t1 - p.l4) * sin_t3 + t2) ** 2
+        + ((t1 - p.l4) * cos_t3 - p.l2 * np.sin(q[:, 2])) ** 2
+        - p.l2**2
+    ) / (2.0 * p.l2)
+    # Eq. (8) also holds with C on the other side of S->A (the other crank
+    # branch); NaN there keeps the Newton line search in the chosen branch.
+    dx = (t1 - p.l4) * sin_t3 + t2 + p.l2 * np.cos(q[:, 2])
+    dz = (t1 - p.l4) * cos_t3
+    side = dx * np.sin(q[:, 2]) - dz * np.cos(q[:, 2])
+    f3 = np.where(side > 0.0 if p.crank_branch == "up" else side < 0.0, f3, np.nan)
+    return np.stack([f1, f2, f3], axis=1)
+
+
 def valid_position(p: Athena2Params, tip: FloatArray) -> BoolArray:
     """Validity mask of :func:`inverse_position` without computing q (workspace scans)."""
     return _crank(p, tip)[3]
@@ -186,6 +215,7 @@ __all__ = [
     "CrankBranch",
     "Eq10Reading",
     "carriage_coordinates",
+    "constraint_residual",
     "inverse_position",
     "joint_points",
     "valid_position",

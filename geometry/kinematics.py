@@ -3,8 +3,8 @@
 Instrument pose (psi, theta, phi, l_ins) <-> tip position E (RCM frame, mm)
 <-> active joints q = (q1, q2, q3, q4).  Inverse kinematics is closed form
 and vectorised over poses (:mod:`geometry.athena1`, :mod:`geometry.athena2`);
-forward kinematics is a vectorised damped Newton iteration on the inverse
-map; the singularity measure is the condition number of the (dimensionless)
+forward kinematics is a vectorised damped Newton iteration on the
+constraint equations; the singularity measure is the condition number of the (dimensionless)
 position Jacobian dq/dE.
 
 Angles are radians here, degrees only in case files.
@@ -139,7 +139,7 @@ class FKSolution:
     """Forward kinematics of n joint vectors.
 
     tip ``(n, 3)`` mm; psi, theta, phi rad and l_ins mm ``(n,)``;
-    converged ``(n,)``; residual ``(n,)`` = |q(tip) - q| in mm (q3 scaled).
+    converged ``(n,)``; residual ``(n,)`` = |IK(tip) - q| in mm (q3 scaled by l2).
     """
 
     tip: FloatArray
@@ -156,62 +156,74 @@ def forward_kinematics(
     q: FloatArray,
     start: FloatArray,
     *,
-    tol: float = 1e-9,
+    tol: float = 1e-10,
     max_iter: int = 60,
 ) -> FKSolution:
-    """Tip from active joints by damped Newton on the inverse map, vectorised.
+    """Tip from active joints: damped Newton on the constraint equations, vectorised.
 
-    Solves q_pos(E) = (q1, q2, q3) for E, starting at ``start`` tips
-    ``(n, 3)`` (or ``(3,)`` for all), with a backtracking line search that
-    rejects steps leaving the real domain or not reducing |residual|; the
-    iteration therefore stays in the assembly mode of the IK (s >= 0, the
-    chosen crank branch).  phi = q4 (eq. 4).
+    Solves f(P; q) = 0 (eqs. 1-3 or 6-8, :func:`constraint_residual` of the
+    architecture module) for the outer instrument end P, starting from the P
+    of the ``start`` tips ``(n, 3)`` (or ``(3,)`` for all).  With q fixed the
+    equations are smooth in P, so the iteration does not stall at the fold
+    of the inverse map on the workspace boundary; a backtracking line search
+    on |f| makes it globally convergent in practice.  Eqs. (2)-(3) also hold
+    in the mirrored assembly mode, so the result is accepted only if the
+    inverse kinematics maps it back onto q (``converged``).  phi = q4 (eq. 4).
 
     Args:
         q: ``(n, 4)`` joints as returned by :func:`inverse_kinematics`.
         start: initial tips, mm; any reachable tip works.
-        tol: residual tolerance, mm.
+        tol: |f| tolerance, mm.
     """
     q = np.atleast_2d(np.asarray(q, float))
     n = q.shape[0]
-    scale = _q_scale(params)
-    target = q[:, :3] * scale
-    E = np.array(np.broadcast_to(np.asarray(start, float), (n, 3)))
-    inv = _module(params).inverse_position
-
-    def residual(points: FloatArray) -> FloatArray:
-        return inv(params, points)[0] * scale - target
-
-    r = residual(E)
-    rn = np.linalg.norm(r, axis=1)
-    active = np.isfinite(rn) & (rn > tol)
+    mod = _module(params)
+    start = np.array(np.broadcast_to(np.asarray(start, float), (n, 3)))
+    P = mod.top_point(start, params.l)[0]
+    f = mod.constraint_residual(params, P, q)
+    fn = np.linalg.norm(f, axis=1)
+    active = np.isfinite(fn) & (fn > tol)
+    step = 1e-4  # mm, central differences of a smooth residual
+    eye = step * np.eye(3)
     for _ in range(max_iter):
         if not active.any():
             break
         idx = np.flatnonzero(active)
-        J = position_jacobian(params, E[idx])
-        good = np.all(np.isfinite(J), axis=(1, 2)) & (np.abs(np.linalg.det(J)) > 1e-14)
-        dE = np.zeros((idx.size, 3))
-        dE[good] = -np.linalg.solve(J[good], r[idx[good]][:, :, None])[:, :, 0]
+        Pi, qi = P[idx], q[idx]
+        pert = np.concatenate([Pi[None] + eye[:, None], Pi[None] - eye[:, None]]).reshape(-1, 3)
+        fp = mod.constraint_residual(params, pert, np.tile(qi, (6, 1))).reshape(2, 3, idx.size, 3)
+        J = np.transpose((fp[0] - fp[1]) / (2.0 * step), (1, 2, 0))  # (m, eq, coord)
+        good = np.all(np.isfinite(J), axis=(1, 2))
+        good[good] &= np.abs(np.linalg.det(J[good])) > 1e-14
+        dP = np.zeros((idx.size, 3))
+        dP[good] = -np.linalg.solve(J[good], f[idx[good]][:, :, None])[:, :, 0]
         t = np.ones(idx.size)
-        accepted = np.zeros(idx.size, bool)
+        accepted = ~good
         for _halving in range(40):  # loop over step sizes, not over poses
-            trial = idx[~accepted]
-            cand = E[trial] + t[~accepted, None] * dE[~accepted]
-            rc = residual(cand)
-            rcn = np.linalg.norm(rc, axis=1)
-            ok = np.isfinite(rcn) & (rcn < rn[trial])
-            E[trial[ok]], r[trial[ok]], rn[trial[ok]] = cand[ok], rc[ok], rcn[ok]
             sub = np.flatnonzero(~accepted)
-            accepted[sub[ok]] = True
-            t[~accepted] *= 0.5
-            if accepted.all():
+            if sub.size == 0:
                 break
-        # No acceptable step (stuck or singular J): stop that pose, it is reported unconverged.
-        active[idx[~accepted]] = False
-        active &= rn > tol
-    psi, theta, l_ins = pose_from_tip(E)
-    return FKSolution(E, psi, theta, q[:, 3].copy(), l_ins, rn <= tol, rn)
+            rows = idx[sub]
+            cand = P[rows] + t[sub, None] * dP[sub]
+            fc = mod.constraint_residual(params, cand, q[rows])
+            fcn = np.linalg.norm(fc, axis=1)
+            ok = np.isfinite(fcn) & (fcn < fn[rows])
+            P[rows[ok]], f[rows[ok]], fn[rows[ok]] = cand[ok], fc[ok], fcn[ok]
+            accepted[sub[ok]] = True
+            t[sub[~ok]] *= 0.5
+        # Singular J or no decreasing step: that pose stops and is reported unconverged.
+        active[idx[~good]] = False
+        active[idx[t < 2.0**-39]] = False
+        active &= fn > tol
+    d = np.linalg.norm(P, axis=1)
+    l_ins = params.l - d
+    tip = -P * (l_ins / d)[:, None]
+    back = inverse_kinematics(params, tip, q[:, 3]).q
+    scale = _q_scale(params)
+    resid = np.linalg.norm((back[:, :3] - q[:, :3]) * scale, axis=1)
+    psi, theta, _ = pose_from_tip(tip)
+    converged = (fn <= tol) & (resid <= 1e-6)
+    return FKSolution(tip, psi, theta, q[:, 3].copy(), l_ins, converged, resid)
 
 
 def limit_violations(params: Params, q: FloatArray) -> list[str]:
