@@ -381,7 +381,9 @@ def load_case(path: str | Path) -> AthenaCase:
     try:
         spec = spec_cls.model_validate(data)
     except ValidationError as e:
-        errs = [_error(spec_cls, err, src, lines) for err in e.errors()]
+        # Unknown keys first: a misspelt key also shows up as a missing one.
+        ordered = sorted(e.errors(), key=lambda err: err["type"] != "extra_forbidden")
+        errs = [_error(spec_cls, err, src, lines) for err in ordered]
         what, where, fix = errs[0]
         for w2, wh2, _ in errs[1:]:
             what += f"\n  also {wh2}: {w2}"
