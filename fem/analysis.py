@@ -14,7 +14,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from fem import connectors as conn
-from fem import elements, loads, solvers
+from fem import elements, loads, mechanism, solvers
 from fem.assembly import assemble_matrix, assemble_vector
 from fem.constraints import Elimination, eliminate
 from fem.dofs import DofMap
@@ -112,6 +112,17 @@ def _connector_springs(model: Model, dm: DofMap) -> sp.csr_matrix:
     return assemble_matrix(np.array(kes), np.array(dofs), dm.n_dofs)
 
 
+def reduce_matrix(K: sp.csr_matrix, el: Elimination) -> sp.csr_matrix:
+    """``Tᵀ K T``; a plain row/column selection when T only drops fixed DOFs (much faster)."""
+    T = el.T
+    if T.nnz == T.shape[1] and np.all(T.data == 1.0):
+        Kr = K[el.retained][:, el.retained]
+    else:
+        Kr = (T.T @ K @ T).tocsr()
+    Kr.sort_indices()
+    return Kr
+
+
 def load_vector(model: Model, dm: DofMap) -> np.ndarray:
     """Applied point and surface loads ``(n_dofs,)`` (gravity comes from :func:`assemble`)."""
     f = np.zeros(dm.n_dofs)
@@ -173,25 +184,34 @@ def analyse(model: Model, solver: str = "auto", timer: Timer | None = None) -> S
         f = fg + load_vector(model, dm)
     with timer.stage("constraints"):
         el = eliminate(model, dm)
-        T = el.T
-        Kr = (T.T @ K @ T).tocsr()
-        Kr.sort_indices()
-        fr = T.T @ (f - K @ el.g)
+        Kr = reduce_matrix(K, el)
+        fr = el.T.T @ (f - K @ el.g)
     if Kr.shape[0] == 0:
         raise InputError("every DOF is constrained: nothing to solve")
-    from fem import mechanism
 
     with timer.stage("factorize", f"{Kr.shape[0]:,} unknowns"):
         mechanism.check_structure(model, dm, el, Kr)
-        B = el.T.T @ rigid_body_modes(dm, model.points) if solver in ("amg", "auto") else None
+        method = solvers.choose(Kr, solver)
+        B = el.T.T @ rigid_body_modes(dm, model.points) if method == "amg" else None
         try:
-            fac = solvers.factorize(Kr, solver, near_null=B)
+            fac = solvers.factorize(Kr, method, near_null=B)
         except SolverError:
             mechanism.diagnose(model, dm, el, K, Kr)  # raises MechanismError if it finds one
             raise
     with timer.stage("solve"):
-        ur = fac.solve(fr)
-        mechanism.check_conditioning(model, dm, el, K, Kr, fac)
+        # The load case and two random probes in one call: one step of inverse iteration
+        # on the probes estimates λ_min(Kr) for free; a mechanism makes it ~1e-16·max diag.
+        probes = np.random.default_rng(0).standard_normal((Kr.shape[0], 2))
+        sol_block = fac.solve(np.column_stack([fr, probes]))
+        ur, Z = sol_block[:, 0], sol_block[:, 1:]
+        if not np.isfinite(sol_block).all() or _lambda_min(Kr, Z) < (
+            mechanism.MECHANISM_RATIO * Kr.diagonal().max()
+        ):
+            mechanism.diagnose(model, dm, el, K, Kr)
+            if not np.isfinite(sol_block).all():
+                raise SolverError(
+                    "the solver returned non-finite values and no mechanism was found"
+                )
     u = el.expand(ur)
     with timer.stage("recover"):
         r = K @ u - f
@@ -225,6 +245,13 @@ def analyse(model: Model, solver: str = "auto", timer: Timer | None = None) -> S
         info,
         dict(timer.timings),
     )
+
+
+def _lambda_min(Kr: sp.csr_matrix, Z: np.ndarray) -> float:
+    """Rayleigh–Ritz estimate of the smallest eigenvalue of ``Kr`` on the span of ``Z`` (n, k)."""
+    Q, _ = np.linalg.qr(Z)
+    H = Q.T @ (Kr @ Q)
+    return float(np.linalg.eigvalsh(0.5 * (H + H.T))[0])
 
 
 def _support_reactions(model: Model, el: Elimination, lam: np.ndarray) -> np.ndarray:

@@ -30,8 +30,11 @@ def assemble_matrix(ke: np.ndarray, dofs: np.ndarray, n_dofs: int) -> sp.csr_mat
             "expected (n_cells, m, m) and (n_cells, m)"
         )
     m = dofs.shape[1]
-    rows = np.repeat(dofs, m, axis=1).ravel()
-    cols = np.tile(dofs, (1, m)).ravel()
+    # int32 indices halve the memory of the COO triplets and speed up coo → csr.
+    itype = np.int32 if n_dofs < 2**31 - 1 else np.int64
+    d = dofs.astype(itype, copy=False)
+    rows = np.repeat(d, m, axis=1).ravel()
+    cols = np.tile(d, (1, m)).ravel()
     k = sp.coo_matrix((ke.ravel(), (rows, cols)), shape=(n_dofs, n_dofs)).tocsr()
     k.sum_duplicates()
     k.sort_indices()

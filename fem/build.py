@@ -24,8 +24,8 @@ from fem.model import (
     Model,
     NodalLoad,
     Part,
-    SurfaceLoad,
     Support,
+    SurfaceLoad,
 )
 
 
@@ -71,17 +71,29 @@ def build_model(case: Case, path: Path, lines: dict, mesh: MeshData | None = Non
     path = Path(path)
     if mesh is None:
         mfile = (path.parent / case.mesh.file).resolve()
-        opts = {"order": case.mesh.order, "size": case.mesh.size, "size_min": case.mesh.size_min,
-                "threads": case.mesh.threads}
+        opts = {
+            "order": case.mesh.order,
+            "size": case.mesh.size,
+            "size_min": case.mesh.size_min,
+            "threads": case.mesh.threads,
+        }
         try:
-            mesh = load_mesh(mfile, **opts) if mfile.suffix.lower() in (".geo", ".step", ".stp", ".brep", ".igs", ".iges") else load_mesh(mfile)
+            mesh = (
+                load_mesh(mfile, **opts)
+                if mfile.suffix.lower() in (".geo", ".step", ".stp", ".brep", ".igs", ".iges")
+                else load_mesh(mfile)
+            )
         except InputError as exc:
-            raise InputError(exc.what, yamlio.where(path, lines, ("mesh", "file")), exc.fix) from None
+            raise InputError(
+                exc.what, yamlio.where(path, lines, ("mesh", "file")), exc.fix
+            ) from None
     n_mesh = mesh.points.shape[0]
     rp_xyz = np.array([r.at for r in case.reference_points], float).reshape(-1, 3)
     rps = {r.name: n_mesh + i for i, r in enumerate(case.reference_points)}
     if len(rps) != len(case.reference_points):
-        raise InputError("reference point names repeat", yamlio.where(path, lines, ("reference_points",)))
+        raise InputError(
+            "reference point names repeat", yamlio.where(path, lines, ("reference_points",))
+        )
     points = np.vstack([mesh.points, rp_xyz])
     names = Names(path, lines, mesh, rps)
 
@@ -95,37 +107,67 @@ def build_model(case: Case, path: Path, lines: dict, mesh: MeshData | None = Non
         ctype, cells = mesh.cell_sets[ps.cells]
         kind = KIND_OF_CELL.get(ctype)
         if kind is None:
-            raise InputError(f"cells of type {ctype} cannot form a part", names.where(*loc, "cells"))
+            raise InputError(
+                f"cells of type {ctype} cannot form a part", names.where(*loc, "cells")
+            )
         mat = material_from_spec(ps.material, names.where(*loc, "material"))
         section = orientation = thickness = None
         if kind == "beam2":
             if ps.section is None or ps.orientation is None:
-                raise InputError(f"part {ps.name!r} is made of line cells (beams): it needs section and orientation",
-                                 names.where(*loc), "e.g. section: {type: tube, outer_diameter: 20, wall: 2}, orientation: [0, 0, 1]")
+                raise InputError(
+                    f"part {ps.name!r} is made of line cells (beams): it needs section and orientation",
+                    names.where(*loc),
+                    "e.g. section: {type: tube, outer_diameter: 20, wall: 2}, orientation: [0, 0, 1]",
+                )
             from fem.sections import section_from_spec
 
             spec = dict(ps.section)
-            spec.setdefault("nu", mat.nu) if spec.get("type") in ("circle", "tube", "rectangle", "hollow_rectangle", "i_section") else None
+            spec.setdefault("nu", mat.nu) if spec.get("type") in (
+                "circle",
+                "tube",
+                "rectangle",
+                "hollow_rectangle",
+                "i_section",
+            ) else None
             section = section_from_spec(spec, names.where(*loc, "section"))
             orientation = np.asarray(ps.orientation, float)
         elif kind == "tri3":
             if ps.thickness is None:
-                raise InputError(f"part {ps.name!r} is made of triangles (shells): it needs thickness",
-                                 names.where(*loc), "add thickness: <mm>")
+                raise InputError(
+                    f"part {ps.name!r} is made of triangles (shells): it needs thickness",
+                    names.where(*loc),
+                    "add thickness: <mm>",
+                )
             thickness = float(ps.thickness)
-        for key, val, ok in (("section", ps.section, kind == "beam2"), ("orientation", ps.orientation, kind == "beam2"),
-                             ("thickness", ps.thickness, kind == "tri3")):
+        for key, val, ok in (
+            ("section", ps.section, kind == "beam2"),
+            ("orientation", ps.orientation, kind == "beam2"),
+            ("thickness", ps.thickness, kind == "tri3"),
+        ):
             if val is not None and not ok:
-                raise InputError(f"{key} does not apply to {kind} cells", names.where(*loc, key), f"remove {key}")
+                raise InputError(
+                    f"{key} does not apply to {kind} cells", names.where(*loc, key), f"remove {key}"
+                )
         parts.append(Part(ps.name, kind, cells, mat, section, orientation, thickness))
 
     supports = []
     for i, s in enumerate(case.supports):
         loc = ("supports", i)
-        nodes = names.node_set(s.nodes, (*loc, "nodes")) if s.nodes else np.array([names.rp(s.reference, (*loc, "reference"))])
+        nodes = (
+            names.node_set(s.nodes, (*loc, "nodes"))
+            if s.nodes
+            else np.array([names.rp(s.reference, (*loc, "reference"))])
+        )
         comps = [COMPONENT_INDEX[c] for c in s.fix] + [COMPONENT_INDEX[c] for c in s.prescribed]
         vals = [0.0] * len(s.fix) + list(s.prescribed.values())
-        supports.append(Support(s.name or f"support[{i}] ({s.nodes or s.reference})", nodes, tuple(comps), tuple(vals)))
+        supports.append(
+            Support(
+                s.name or f"support[{i}] ({s.nodes or s.reference})",
+                nodes,
+                tuple(comps),
+                tuple(vals),
+            )
+        )
 
     kin, dist = [], []
     for i, c in enumerate(case.couplings):
@@ -133,7 +175,9 @@ def build_model(case: Case, path: Path, lines: dict, mesh: MeshData | None = Non
         ref = names.rp(c.reference, (*loc, "reference"))
         nodes = names.node_set(c.nodes, (*loc, "nodes"))
         if c.type == "kinematic":
-            comps = tuple(COMPONENT_INDEX[d] for d in (c.dofs or ["ux", "uy", "uz", "rx", "ry", "rz"]))
+            comps = tuple(
+                COMPONENT_INDEX[d] for d in (c.dofs or ["ux", "uy", "uz", "rx", "ry", "rz"])
+            )
             kin.append(KinematicCoupling(c.name, ref, nodes, comps))
         else:
             if c.weighting == "area":
@@ -148,9 +192,17 @@ def build_model(case: Case, path: Path, lines: dict, mesh: MeshData | None = Non
     connectors = []
     for i, c in enumerate(case.connectors):
         loc = ("connectors", i)
-        connectors.append(Connector(c.name, c.type, names.rp(c.a, (*loc, "a")), names.rp(c.b, (*loc, "b")),
-                                    np.asarray(c.axis, float), None if c.axis_b is None else np.asarray(c.axis_b, float),
-                                    dict(c.stiffness)))
+        connectors.append(
+            Connector(
+                c.name,
+                c.type,
+                names.rp(c.a, (*loc, "a")),
+                names.rp(c.b, (*loc, "b")),
+                np.asarray(c.axis, float),
+                None if c.axis_b is None else np.asarray(c.axis_b, float),
+                dict(c.stiffness),
+            )
+        )
 
     loads, gravity = [], None
     solid_cells = [p.cells for p in parts if p.kind in ("tet4", "tet10")]
@@ -162,9 +214,17 @@ def build_model(case: Case, path: Path, lines: dict, mesh: MeshData | None = Non
                 raise InputError("gravity given twice", names.where(*loc))
             gravity = Gravity(np.asarray(ld.acceleration, float))
         elif ld.type in ("force", "moment"):
-            nodes = names.node_set(ld.nodes, (*loc, "nodes")) if ld.nodes else np.array([names.rp(ld.reference, (*loc, "reference"))])
+            nodes = (
+                names.node_set(ld.nodes, (*loc, "nodes"))
+                if ld.nodes
+                else np.array([names.rp(ld.reference, (*loc, "reference"))])
+            )
             vec = np.asarray(ld.total, float)
-            total = np.concatenate([vec, np.zeros(3)]) if ld.type == "force" else np.concatenate([np.zeros(3), vec])
+            total = (
+                np.concatenate([vec, np.zeros(3)])
+                if ld.type == "force"
+                else np.concatenate([np.zeros(3), vec])
+            )
             loads.append(NodalLoad(nm, nodes, total))
         else:
             fac = names.facet_set(ld.facets, (*loc, "facets"))
@@ -172,8 +232,21 @@ def build_model(case: Case, path: Path, lines: dict, mesh: MeshData | None = Non
                 loads.append(SurfaceLoad(nm, fac, total=np.asarray(ld.total, float)))
             else:
                 if not solid_cells:
-                    raise InputError("pressure needs a solid part to orient the surface", names.where(*loc))
+                    raise InputError(
+                        "pressure needs a solid part to orient the surface", names.where(*loc)
+                    )
                 inward = inward_normals(fac, np.vstack([c[:, :4] for c in solid_cells]), points)
                 loads.append(SurfaceLoad(nm, fac, pressure=float(ld.value), inward=inward))
-    return Model(points, tuple(parts), dict(mesh.node_sets), dict(mesh.facet_sets), rps, tuple(supports),
-                 tuple(kin), tuple(dist), tuple(connectors), tuple(loads), gravity)
+    return Model(
+        points,
+        tuple(parts),
+        dict(mesh.node_sets),
+        dict(mesh.facet_sets),
+        rps,
+        tuple(supports),
+        tuple(kin),
+        tuple(dist),
+        tuple(connectors),
+        tuple(loads),
+        gravity,
+    )

@@ -93,7 +93,9 @@ class SupportSpec(Strict):
     @model_validator(mode="after")
     def _target(self):
         if (self.nodes is None) == (self.reference is None):
-            raise ValueError("give exactly one of nodes (a node set) or reference (a reference point)")
+            raise ValueError(
+                "give exactly one of nodes (a node set) or reference (a reference point)"
+            )
         if not self.fix and not self.prescribed:
             raise ValueError("give fix: [ux, ...] and/or prescribed: {ux: value}")
         both = set(self.fix) & set(self.prescribed)
@@ -126,7 +128,7 @@ class LoadSpec(Strict):
             if getattr(self, k) is None:
                 raise ValueError(f"a {t} load needs {k}")
         targets = [k for k in ("nodes", "reference", "facets") if getattr(self, k) is not None]
-        if t == "force" and len(targets) != 1 or t == "force" and targets[0] == "facets":
+        if (t == "force" and len(targets) != 1) or (t == "force" and targets[0] == "facets"):
             raise ValueError("a force load needs exactly one of nodes or reference")
         if t == "gravity" and targets:
             raise ValueError("gravity acts on every part; it takes only acceleration")
@@ -176,10 +178,19 @@ def _fields_of(model: type[BaseModel], loc: tuple) -> list[str]:
             return []
         ann = f.annotation
         args = getattr(ann, "__args__", ())
-        inner = next((a for a in (ann, *args) if isinstance(a, type) and issubclass(a, BaseModel)), None)
+        inner = next(
+            (a for a in (ann, *args) if isinstance(a, type) and issubclass(a, BaseModel)), None
+        )
         if inner is None:
             for a in args:
-                inner = next((b for b in getattr(a, "__args__", ()) if isinstance(b, type) and issubclass(b, BaseModel)), None)
+                inner = next(
+                    (
+                        b
+                        for b in getattr(a, "__args__", ())
+                        if isinstance(b, type) and issubclass(b, BaseModel)
+                    ),
+                    None,
+                )
                 if inner:
                     break
         if inner is None:
@@ -197,16 +208,24 @@ def parse(data: Any, path: Path, lines: dict) -> Case:
     except ValidationError as exc:
         msgs = []
         for err in exc.errors():
-            loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith(("function-", "literal[")) ))
-            loc = tuple(p for p in loc if p not in ("str", "dict[str,any]", "list[float]") )
+            loc = tuple(
+                p
+                for p in err["loc"]
+                if not (isinstance(p, str) and p.startswith(("function-", "literal[")))
+            )
+            loc = tuple(p for p in loc if p not in ("str", "dict[str,any]", "list[float]"))
             where = yamlio.where(path, lines, loc)
             if err["type"] == "extra_forbidden":
                 allowed = _fields_of(Case, loc[:-1])
                 hint = _suggest(str(loc[-1]), allowed)
-                msgs.append(f"{where}: unknown key {loc[-1]!r}; {hint}allowed: {', '.join(allowed)}")
+                msgs.append(
+                    f"{where}: unknown key {loc[-1]!r}; {hint}allowed: {', '.join(allowed)}"
+                )
             else:
                 msgs.append(f"{where}: {err['msg']}")
-        raise InputError(f"{len(msgs)} problem(s) in the case file:\n  " + "\n  ".join(dict.fromkeys(msgs))) from None
+        raise InputError(
+            f"{len(msgs)} problem(s) in the case file:\n  " + "\n  ".join(dict.fromkeys(msgs))
+        ) from None
 
 
 def load_case(path: Path, overrides: list[str] | None = None) -> tuple[Case, dict]:

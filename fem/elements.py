@@ -132,6 +132,7 @@ def stress(
             s.Avz,
             part.orientation,
             s,
+            line_load=line_load,
         )
         nodes = np.unique(cells.ravel())
         return PartStress(None, nodes, vm, float(vm.max()), float(vm.max()))

@@ -19,8 +19,12 @@ def _grid(sol: Solution, scale: float):
     import pyvista as pv
 
     model = sol.model
-    vtk_type = {"tet4": pv.CellType.TETRA, "tet10": pv.CellType.QUADRATIC_TETRA,
-                "beam2": pv.CellType.LINE, "tri3": pv.CellType.TRIANGLE}
+    vtk_type = {
+        "tet4": pv.CellType.TETRA,
+        "tet10": pv.CellType.QUADRATIC_TETRA,
+        "beam2": pv.CellType.LINE,
+        "tri3": pv.CellType.TRIANGLE,
+    }
     n = model.points.shape[0]
     stress = np.zeros((n, 3, 3))
     vm_cells = []
@@ -34,7 +38,9 @@ def _grid(sol: Solution, scale: float):
         types.append(np.full(p.cells.shape[0], vtk_type[p.kind], dtype=np.uint8))
         vm_cells.append(s.cell_von_mises)
     disp = np.nan_to_num(sol.displacement)
-    grid = pv.UnstructuredGrid(np.concatenate(cells), np.concatenate(types), model.points + scale * disp)
+    grid = pv.UnstructuredGrid(
+        np.concatenate(cells), np.concatenate(types), model.points + scale * disp
+    )
     vm = von_mises(stress)
     # beams have no nodal tensor: show their element value at their nodes
     for p in model.parts:
@@ -62,11 +68,20 @@ def render(sol: Solution, out_dir: Path, title: str, scale: float | None = None)
     scale = auto_scale(sol) if scale is None else scale
     grid = _grid(sol, scale)
     paths = []
-    for field, fname, cmap in (("von Mises [MPa]", "von_mises.png", "jet"), ("|u| [mm]", "displacement.png", "viridis")):
+    for field, fname, cmap in (
+        ("von Mises [MPa]", "von_mises.png", "jet"),
+        ("|u| [mm]", "displacement.png", "viridis"),
+    ):
         pl = pv.Plotter(off_screen=True, window_size=(1400, 900))
         pl.set_background("white")
-        pl.add_mesh(grid, scalars=field, cmap=cmap, show_edges=False, line_width=4,
-                    scalar_bar_args={"title": field, "color": "black", "vertical": True})
+        pl.add_mesh(
+            grid,
+            scalars=field,
+            cmap=cmap,
+            show_edges=False,
+            line_width=4,
+            scalar_bar_args={"title": field, "color": "black", "vertical": True},
+        )
         pl.add_mesh(grid.outline(), color="grey")
         pl.add_text(f"{title}\n{field}, deformation x{scale:.3g}", font_size=12, color="black")
         pl.view_isometric()

@@ -31,12 +31,24 @@ def write_report(path: Path, case: Case, res: dict, images: list[str]) -> None:
         "| --- | --- | --- | --- |",
     ]
     for name, vm in res["von_mises_peak_by_part_MPa"].items():
-        lines.append(f"| {name} | {res['elements_by_part'][name]:,} | {vm:.4g} | "
-                     f"{res['yield_utilisation_by_part'][name] * 100:.1f} % |")
+        lines.append(
+            f"| {name} | {res['elements_by_part'][name]:,} | {vm:.4g} | "
+            f"{res['yield_utilisation_by_part'][name] * 100:.1f} % |"
+        )
     if res.get("connector_forces"):
-        lines += ["", "| connector | fx fy fz [N] | mx my mz [N·mm] (connector frame, on end b) |", "| --- | --- | --- |"]
+        lines += [
+            "",
+            "| connector | fx fy fz [N] | mx my mz [N·mm] (connector frame, on end b) |",
+            "| --- | --- | --- |",
+        ]
         for name, f in res["connector_forces"].items():
-            lines.append(f"| {name} | {' '.join(f'{x:.4g}' for x in f[:3])} | {' '.join(f'{x:.4g}' for x in f[3:])} |")
+            lines.append(
+                f"| {name} | {' '.join(f'{x:.4g}' for x in f[:3])} | {' '.join(f'{x:.4g}' for x in f[3:])} |"
+            )
     lines += [""] + [f"![{img}]({img})" for img in images]
-    lines += ["", "Timings [s]: " + ", ".join(f"{k} {v:.2f}" for k, v in res["timings_s"].items()), ""]
+    lines += [
+        "",
+        "Timings [s]: " + ", ".join(f"{k} {v:.2f}" for k, v in res["timings_s"].items()),
+        "",
+    ]
     path.write_text("\n".join(lines))

@@ -11,7 +11,6 @@ from fem.analysis import Solution, resultant
 from fem.build import Names  # noqa: F401  (re-exported for callers resolving names)
 from fem.case import Case
 from fem.elements import von_mises
-from fem.model import NodalLoad
 
 
 def tip_quantities(case: Case, sol: Solution) -> dict:
@@ -55,8 +54,14 @@ def versions() -> dict:
 
     import fem
 
-    v = {"athena-fem": fem.__version__, "python": platform.python_version(), "numpy": np.__version__,
-         "scipy": scipy.__version__, "meshio": meshio.__version__, "gmsh": gmsh.__version__}
+    v = {
+        "athena-fem": fem.__version__,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "meshio": meshio.__version__,
+        "gmsh": gmsh.__version__,
+    }
     try:
         import pypardiso
 
@@ -81,25 +86,29 @@ def results_dict(case: Case, sol: Solution) -> dict:
         "stiffness_along_load_N_per_mm": None,
     }
     out.update(tip_quantities(case, sol))
-    out.update({
-        "von_mises_peak_MPa": max(peaks.values()),
-        "von_mises_peak_by_part_MPa": peaks,
-        "von_mises_integration_point_peak_by_part_MPa": {n: s.qp_peak for n, s in sol.stresses.items()},
-        "yield_utilisation_by_part": {n: peaks[n] / yields[n] for n in peaks},
-        "reaction_sum_N": reac[:3].tolist(),
-        "reaction_moment_sum_Nmm": reac[3:].tolist(),
-        "equilibrium_error": sol.checks["equilibrium_error"],
-        "residual": sol.checks["residual"],
-        "strain_energy_mJ": sol.checks["strain_energy_mJ"],
-        "max_displacement_mm": float(np.nanmax(np.linalg.norm(sol.displacement, axis=1))),
-        "dofs": int(sol.dofmap.n_dofs),
-        "unknowns": int(sol.elimination.T.shape[1]),
-        "elements": int(sum(p.cells.shape[0] for p in model.parts)),
-        "elements_by_part": {p.name: int(p.cells.shape[0]) for p in model.parts},
-        "timings_s": {k: round(v, 4) for k, v in sol.timings.items()},
-        "solver": sol.solver,
-        "versions": versions(),
-    })
+    out.update(
+        {
+            "von_mises_peak_MPa": max(peaks.values()),
+            "von_mises_peak_by_part_MPa": peaks,
+            "von_mises_integration_point_peak_by_part_MPa": {
+                n: s.qp_peak for n, s in sol.stresses.items()
+            },
+            "yield_utilisation_by_part": {n: peaks[n] / yields[n] for n in peaks},
+            "reaction_sum_N": reac[:3].tolist(),
+            "reaction_moment_sum_Nmm": reac[3:].tolist(),
+            "equilibrium_error": sol.checks["equilibrium_error"],
+            "residual": sol.checks["residual"],
+            "strain_energy_mJ": sol.checks["strain_energy_mJ"],
+            "max_displacement_mm": float(np.nanmax(np.linalg.norm(sol.displacement, axis=1))),
+            "dofs": int(sol.dofmap.n_dofs),
+            "unknowns": int(sol.elimination.T.shape[1]),
+            "elements": int(sum(p.cells.shape[0] for p in model.parts)),
+            "elements_by_part": {p.name: int(p.cells.shape[0]) for p in model.parts},
+            "timings_s": {k: round(v, 4) for k, v in sol.timings.items()},
+            "solver": sol.solver,
+            "versions": versions(),
+        }
+    )
     if model.connectors:
         out["connector_forces"] = sol.connector_forces
         out["connector_motion"] = sol.connector_motion
@@ -129,6 +138,10 @@ def write_vtu(path: Path, sol: Solution) -> None:
         "stress": stress.reshape(n, 9),
         "von_mises": von_mises(stress),
     }
-    mesh = meshio.Mesh(model.points, cells, point_data=point_data,
-                       cell_data={"part_id": part_id, "von_mises_cell": cell_vm})
+    mesh = meshio.Mesh(
+        model.points,
+        cells,
+        point_data=point_data,
+        cell_data={"part_id": part_id, "von_mises_cell": cell_vm},
+    )
     mesh.write(path)

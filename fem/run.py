@@ -25,9 +25,17 @@ EXIT_SOLVER = 3
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m fem.run", description=__doc__.split("\n")[0])
     p.add_argument("case", type=Path, help="case file (YAML)")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default reports/<case name>)")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a case value by dotted path, e.g. --set mesh.size=3")
+    p.add_argument(
+        "--out", type=Path, default=None, help="output folder (default reports/<case name>)"
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a case value by dotted path, e.g. --set mesh.size=3",
+    )
     p.add_argument("--no-images", action="store_true", help="skip the PNG images")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     return p
@@ -35,6 +43,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def summary_table(res: dict) -> str:
     """A short fixed-width summary for the terminal."""
+
     def fmt(v, spec):
         return "-" if v is None else format(v, spec)
 
@@ -43,19 +52,32 @@ def summary_table(res: dict) -> str:
         ("DOFs / elements", f"{res['dofs']:,} / {res['elements']:,}"),
         ("solver", res["solver"].get("method", "?")),
         ("tip displacement |δ|", f"{fmt(res['tip_displacement_magnitude_mm'], '.5g')} mm"),
-        ("tip load |F|", "-" if res["load_N"] is None else f"{sum(x * x for x in res['load_N']) ** 0.5:.5g} N"),
+        (
+            "tip load |F|",
+            "-" if res["load_N"] is None else f"{sum(x * x for x in res['load_N']) ** 0.5:.5g} N",
+        ),
         ("stiffness K = |F|/|δ|", f"{fmt(res['stiffness_N_per_mm'], '.5g')} N/mm"),
         ("peak von Mises", f"{res['von_mises_peak_MPa']:.4g} MPa"),
     ]
-    rows += [(f"  {k}", f"{v:.4g} MPa ({res['yield_utilisation_by_part'][k] * 100:.1f} % of yield)")
-             for k, v in res["von_mises_peak_by_part_MPa"].items()]
-    rows += [("equilibrium error", f"{res['equilibrium_error']:.2e}"), ("residual", f"{res['residual']:.2e}")]
+    rows += [
+        (f"  {k}", f"{v:.4g} MPa ({res['yield_utilisation_by_part'][k] * 100:.1f} % of yield)")
+        for k, v in res["von_mises_peak_by_part_MPa"].items()
+    ]
+    rows += [
+        ("equilibrium error", f"{res['equilibrium_error']:.2e}"),
+        ("residual", f"{res['residual']:.2e}"),
+    ]
     w = max(len(r[0]) for r in rows)
     return "\n".join(f"{a:<{w}}  {b}" for a, b in rows)
 
 
-def run(case_path: Path, out: Path | None = None, overrides: list[str] | None = None,
-        images: bool = True, quiet: bool = False) -> dict:
+def run(
+    case_path: Path,
+    out: Path | None = None,
+    overrides: list[str] | None = None,
+    images: bool = True,
+    quiet: bool = False,
+) -> dict:
     """Run one case end to end; return the results mapping. Raises InputError/SolverError."""
     from fem import results
     from fem.analysis import analyse

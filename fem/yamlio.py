@@ -43,8 +43,11 @@ def load(path: Path) -> tuple[Any, dict[Loc, int]]:
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"{path}:{mark.line + 1}" if mark else str(path)
-        raise InputError(f"not valid YAML: {getattr(exc, 'problem', exc)}", where,
-                         "check indentation and brackets") from exc
+        raise InputError(
+            f"not valid YAML: {getattr(exc, 'problem', exc)}",
+            where,
+            "check indentation and brackets",
+        ) from exc
     lines: dict[Loc, int] = {}
     if node is not None:
         _lines(node, (), lines)
@@ -84,8 +87,10 @@ def apply_overrides(data: Any, overrides: list[str]) -> Any:
                 node = node[p]
             except (KeyError, IndexError, TypeError) as exc:
                 done = ".".join(str(x) for x in parts[: i + 1])
-                raise InputError(f"--set {key}: {done} does not exist in the case",
-                                 fix="use a dotted path of existing keys; list items by index") from exc
+                raise InputError(
+                    f"--set {key}: {done} does not exist in the case",
+                    fix="use a dotted path of existing keys; list items by index",
+                ) from exc
         last = parts[-1]
         if isinstance(node, list) and not isinstance(last, int):
             raise InputError(f"--set {key}: {last!r} is not a list index")

@@ -18,10 +18,21 @@ ROOT = Path(__file__).resolve().parents[1]
 CANTILEVER = ROOT / "cases" / "verification" / "cantilever.yaml"
 
 CONTRACT_KEYS = {
-    "case", "tip_displacement_mm", "tip_displacement_magnitude_mm", "load_N",
-    "stiffness_N_per_mm", "stiffness_along_load_N_per_mm", "von_mises_peak_MPa",
-    "von_mises_peak_by_part_MPa", "reaction_sum_N", "equilibrium_error", "dofs",
-    "elements", "timings_s", "solver", "versions",
+    "case",
+    "tip_displacement_mm",
+    "tip_displacement_magnitude_mm",
+    "load_N",
+    "stiffness_N_per_mm",
+    "stiffness_along_load_N_per_mm",
+    "von_mises_peak_MPa",
+    "von_mises_peak_by_part_MPa",
+    "reaction_sum_N",
+    "equilibrium_error",
+    "dofs",
+    "elements",
+    "timings_s",
+    "solver",
+    "versions",
 }
 
 
@@ -55,10 +66,14 @@ def test_stiffness_and_reactions_against_beam_theory(cantilever_run):
     delta = P * L**3 / (3 * E * inertia) + P * L / (k * G * area)
     # Coarse TET10 (size 4) and a root that also blocks Poisson contraction: within 2 %.
     assert res["tip_displacement_magnitude_mm"] == pytest.approx(delta, rel=0.02)
-    assert res["stiffness_N_per_mm"] == pytest.approx(P / res["tip_displacement_magnitude_mm"], rel=1e-12)
+    assert res["stiffness_N_per_mm"] == pytest.approx(
+        P / res["tip_displacement_magnitude_mm"], rel=1e-12
+    )
     # The load is along -z and the tip moves along -z: K along the load equals |F|/|δ| to
     # within the (tiny) transverse components.
-    assert res["stiffness_along_load_N_per_mm"] == pytest.approx(res["stiffness_N_per_mm"], rel=1e-3)
+    assert res["stiffness_along_load_N_per_mm"] == pytest.approx(
+        res["stiffness_N_per_mm"], rel=1e-3
+    )
     # Reactions balance the 100 N tip load exactly.
     assert res["reaction_sum_N"][2] == pytest.approx(100.0, rel=1e-9)
     assert res["equilibrium_error"] < 1e-8
@@ -69,23 +84,33 @@ def test_stiffness_and_reactions_against_beam_theory(cantilever_run):
 
 def test_set_override_changes_the_load(tmp_path):
     out = tmp_path / "o"
-    res = run(CANTILEVER, out, ["mesh.size=5", "loads.0.total=[0, 0, -200]"], images=False, quiet=True)
+    res = run(
+        CANTILEVER, out, ["mesh.size=5", "loads.0.total=[0, 0, -200]"], images=False, quiet=True
+    )
     base = run(CANTILEVER, tmp_path / "b", ["mesh.size=5"], images=False, quiet=True)
     # linear: twice the load, twice the displacement, same stiffness
-    assert res["tip_displacement_magnitude_mm"] == pytest.approx(2 * base["tip_displacement_magnitude_mm"], rel=1e-9)
+    assert res["tip_displacement_magnitude_mm"] == pytest.approx(
+        2 * base["tip_displacement_magnitude_mm"], rel=1e-9
+    )
     assert res["stiffness_N_per_mm"] == pytest.approx(base["stiffness_N_per_mm"], rel=1e-9)
 
 
 @pytest.mark.parametrize(
     ("mutation", "expected"),
     [
-        (("material: steel-s355}", "material: steel-s355, colour: red}"), ["case.yaml:", "unknown key 'colour'"]),
+        (
+            ("material: steel-s355}", "material: steel-s355, colour: red}"),
+            ["case.yaml:", "unknown key 'colour'"],
+        ),
         (("cells: beam", "cells: bem"), ["no cell set named 'bem'", "did you mean 'beam'"]),
         (("nodes: tip,", "nodes: tips,"), ["no node set named 'tips'", "did you mean 'tip'"]),
         (("total: [0, 0, -100]", "total: [0, -100]"), ["case.yaml:", "loads[0].total"]),
         (("material: steel-s355", "material: steel-s356"), ["steel-s355"]),
         (("fix: [ux, uy, uz]", "fix: [ux, uy, uw]"), ["supports[0].fix"]),
-        (("name: cantilever", "name: cantilever\nmesh_file: x"), ["unknown key 'mesh_file'", "did you mean 'mesh'"]),
+        (
+            ("name: cantilever", "name: cantilever\nmesh_file: x"),
+            ["unknown key 'mesh_file'", "did you mean 'mesh'"],
+        ),
     ],
 )
 def test_bad_case_exits_2_with_location_and_writes_nothing(tmp_path, capsys, mutation, expected):
@@ -123,11 +148,39 @@ def test_yaml_tags_are_refused(tmp_path, capsys):
 def test_cli_module_entry_point(tmp_path):
     out = tmp_path / "cli"
     proc = subprocess.run(
-        [sys.executable, "-m", "fem.run", str(CANTILEVER), "--out", str(out), "--set", "mesh.size=6",
-         "--no-images", "--quiet"],
-        capture_output=True, text=True, check=False, cwd=tmp_path,
+        [
+            sys.executable,
+            "-m",
+            "fem.run",
+            str(CANTILEVER),
+            "--out",
+            str(out),
+            "--set",
+            "mesh.size=6",
+            "--no-images",
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=tmp_path,
     )
     assert proc.returncode == 0, proc.stderr
     assert "stiffness K = |F|/|δ|" in proc.stdout
     res = json.loads((out / "results.json").read_text())
     assert res["case"] == "cantilever"
+
+
+def test_images_render_off_screen(tmp_path):
+    """The stress picture is a real rendering: mostly white background plus a colour map."""
+    import numpy as np
+    from PIL import Image
+
+    out = tmp_path / "img"
+    run(CANTILEVER, out, ["mesh.size=6"], images=True, quiet=True)
+    img = np.asarray(Image.open(out / "von_mises.png").convert("RGB")).astype(int)
+    assert img.shape[:2] == (900, 1400)
+    coloured = (img.max(axis=2) - img.min(axis=2)) > 60  # saturated colour-map pixels
+    # the beam and the colour bar cover a few percent of the frame, never nothing
+    assert 0.01 < coloured.mean() < 0.6
+    assert "![von_mises.png](von_mises.png)" in (out / "report.md").read_text()
