@@ -38,14 +38,17 @@ def available_memory() -> int:
 
 
 def estimate_factor_bytes(K: sp.csr_matrix) -> int:
-    """Rough PARDISO memory for a 3D FE matrix: nnz(L) ≈ 12 · nnz(triu K) · (n/1e4)^(1/3).
+    """PARDISO memory estimate for a 3D solid FE matrix, bytes.
 
-    Calibrated on TET10 cantilevers on this machine (benchmarks/bench_solid.py); it only
-    decides between direct and iterative, so ±50 % is good enough.
+    nnz(L) ≈ 7.1 · nnz(triu K) · (n / 2e4)^0.41 and 1.3 × 8 bytes per factor entry,
+    fitted to MKL's own report (iparm 16–18) for TET10 cantilevers of 19.5k, 61.6k
+    and 170k unknowns on this machine (nnz(L)/nnz(triu K) = 7.1, 11.1, 17.1).  It only
+    decides between direct and iterative, so ±30 % is good enough.
     """
     n = K.shape[0]
-    nnz = (K.nnz + n) // 2
-    return int(8 * 2.2 * 12 * nnz * max(n / 1e4, 1.0) ** (1 / 3))
+    nnz_upper = (K.nnz + n) // 2
+    fill = 7.1 * max(n / 2e4, 1.0) ** 0.41
+    return int(8 * 1.3 * fill * nnz_upper)
 
 
 def choose(K: sp.csr_matrix, method: Method = "auto") -> str:
@@ -56,7 +59,8 @@ def choose(K: sp.csr_matrix, method: Method = "auto") -> str:
         return method
     if not _have_pardiso():
         return "superlu" if K.shape[0] < 200_000 else "amg"
-    return "pardiso" if estimate_factor_bytes(K) < 0.7 * available_memory() else "amg"
+    # Half the free memory: K, Tᵀ K T and the recovery arrays need the rest.
+    return "pardiso" if estimate_factor_bytes(K) < 0.5 * available_memory() else "amg"
 
 
 def _have_pardiso() -> bool:
