@@ -59,10 +59,14 @@ class Elimination:
         T: ``(n_dofs, n_retained)`` CSR map.
         g: ``(n_dofs,)`` constant part (prescribed displacements).
         retained: ``(n_retained,)`` full DOF index of each reduced DOF.
-        slaves: ``(n_slaves,)`` eliminated DOFs, ``A`` ``(n_dofs, n_dofs)`` their raw rows.
+        slaves: ``(n_slaves,)`` eliminated DOFs, ``A`` ``(n_dofs, n_dofs)`` their raw rows
+            (connector rows are written in the DOFs retained when they were eliminated).
         owner: ``(n_slaves,)`` index into ``names`` of the constraint claiming each slave.
         connector_rows: ``{connector name: slave DOFs of its equations}``.
         connector_b_side: ``{connector name: full DOFs carrying side b}``.
+        A0 / T0 / retained0: rows, map and retained DOFs of supports and couplings alone
+            (the first ``n_stage0`` slaves), before any connector is eliminated.
+        equations: the connectors' locked equations, in elimination order.
     """
 
     T: sp.csr_matrix
@@ -74,30 +78,85 @@ class Elimination:
     names: tuple[str, ...]
     connector_rows: dict[str, np.ndarray]
     connector_b_side: dict[str, np.ndarray]
+    A0: sp.csr_matrix | None = None
+    T0: sp.csr_matrix | None = None
+    retained0: np.ndarray | None = None
+    n_stage0: int = 0
+    equations: tuple[ConnectorEquations, ...] = ()
 
     def expand(self, ur: np.ndarray) -> np.ndarray:
         """Full DOF vector ``(n_dofs,)`` from reduced ``(n_retained,)``: u = T ū + g."""
         return self.T @ ur + self.g
 
+    def connector_multipliers(self, r: np.ndarray) -> list[np.ndarray]:
+        """Multipliers μ ``(k,)`` of each connector's equations ``D u_ends = 0`` (N, N·mm).
+
+        With the supports and couplings eliminated (``u = T0 ū0 + g0``), equilibrium of the
+        stage-0 reduced system is ``T0ᵀ r + Σ_c E_cᵀ μ_c = 0`` with ``E_c = D_c T0[ends]``;
+        its rows at the pivot DOFs form a square system (invertible because the pivots were
+        eliminable).  The force of connector c on its end DOFs is ``−D_cᵀ μ_c``.
+        """
+        if not self.equations:
+            return []
+        E0 = sp.vstack([sp.csr_matrix(e.D) @ self.T0[e.end_dofs] for e in self.equations])
+        piv = np.concatenate([e.pivots for e in self.equations])
+        pos0 = np.searchsorted(self.retained0, piv)
+        M = E0.tocsc()[:, pos0].toarray()
+        mu = np.linalg.solve(M.T, -(self.T0.T @ r)[pos0])
+        split = np.cumsum([e.pivots.size for e in self.equations])[:-1]
+        return np.split(mu, split)
+
+    def connector_forces(self, r: np.ndarray) -> dict[str, np.ndarray]:
+        """Force/moment ``(6,)`` each connector's locked components apply on end b.
+
+        Connector frame [fx fy fz mx my mz], N and N·mm, moment about end b; zero in free
+        and sprung components (the springs' ``−k Δ`` is added by the caller).  Exact for any
+        chain of constraints, including a grounded end (support on a or b).
+        """
+        out = {}
+        for e, mu in zip(self.equations, self.connector_multipliers(r), strict=True):
+            F = np.zeros(6)
+            # force on the structure −Dᵀμ; the b block of D is Rᵀ, so locally it is −μ
+            F[e.locked] = -mu
+            out[e.name] = F
+        return out
+
     def multipliers(self, r: np.ndarray) -> np.ndarray:
         """Row multipliers λ ``(n_dofs,)`` (non-zero on slaves) from the full residual ``r``.
 
         The force a constraint applies on its slave DOF ``s`` is ``−λ_s`` and on a master
-        ``m`` it is ``+A[s, m] λ_s``; for a support row ``−λ_s`` is the reaction.
+        ``m`` it is ``+A[s, m] λ_s``; for a support row ``−λ_s`` is the reaction.  Support
+        and coupling rows get the exact multipliers, connector forces on grounded or coupled
+        ends included (see :meth:`connector_multipliers`); on connector pivots λ is the
+        multiplier of the row in the elimination basis (use :meth:`connector_forces` for
+        the physical connector force).
         """
-        n = r.shape[0]
-        lam = np.zeros(n)
-        lam[self.slaves] = -r[self.slaves]
-        At = self.A.T.tocsr()
-        is_slave = np.zeros(n, bool)
-        is_slave[self.slaves] = True
-        base = lam.copy()
-        for _ in range(64):
-            new = base + (At @ lam) * is_slave
-            if np.allclose(new, lam, rtol=0, atol=1e-14 * (np.abs(new).max() + 1e-300)):
-                return new
-            lam = new
-        raise RuntimeError("constraint multipliers did not converge (cyclic constraints?)")
+        if not self.equations:
+            return _chain_multipliers(self.A, self.slaves, r)
+        r0 = r.copy()
+        for e, mu in zip(self.equations, self.connector_multipliers(r), strict=True):
+            np.add.at(r0, e.end_dofs, e.D.T @ mu)
+        lam = _chain_multipliers(self.A0, self.slaves[: self.n_stage0], r0)
+        piv = self.slaves[self.n_stage0 :]
+        lam[piv] = _chain_multipliers(self.A, self.slaves, r)[piv]
+        return lam
+
+
+def _chain_multipliers(A: sp.csr_matrix, slaves: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Solve ``λ_S = −r_S + (Aᵀ λ)_S`` by substitution (terminates: the rows form a DAG)."""
+    n = r.shape[0]
+    lam = np.zeros(n)
+    lam[slaves] = -r[slaves]
+    At = A.T.tocsr()
+    is_slave = np.zeros(n, bool)
+    is_slave[slaves] = True
+    base = lam.copy()
+    for _ in range(64):
+        new = base + (At @ lam) * is_slave
+        if np.allclose(new, lam, rtol=0, atol=1e-14 * (np.abs(new).max() + 1e-300)):
+            return new
+        lam = new
+    raise RuntimeError("constraint multipliers did not converge (cyclic constraints?)")
 
 
 def _skew_rows(d: np.ndarray) -> np.ndarray:
@@ -219,8 +278,8 @@ def _resolve(
     )
     T = P.copy()
     g = g0.copy()
-    A_ss = A[:, is_slave] if False else A  # full A; rows only on slaves
-    for depth in range(64):
+    A_ss = A  # rows only on slaves
+    for _ in range(64):
         T_new = (P + A_ss @ T).tocsr()
         g_new = g0 + A_ss @ g
         T_new.eliminate_zeros()
@@ -233,9 +292,28 @@ def _resolve(
     chained = chained[is_slave[chained]]
     who = sorted({names_of_slave(s) for s in chained[:20]})
     raise InputError(
-        f"constraints depend on each other in a cycle (depth > {depth}): {', '.join(who)}",
-        fix="a reference point cannot be both coupled to a set and that set's master; break the loop",
+        f"constraints depend on each other in a cycle (depth > 64): {', '.join(who)}",
+        fix="a reference point cannot be both coupled to a set and that set's master; "
+        "break the loop",
     )
+
+
+@dataclass(frozen=True)
+class ConnectorEquations:
+    """Locked relative motions of one connector, ``D_locked [u_a θ_a u_b θ_b] = 0``.
+
+    Attributes:
+        locked: local component indices (0..5) the equations lock.
+        D: ``(k, 12)`` rows of :func:`fem.connectors.relative_motion_matrix`.
+        end_dofs: ``(12,)`` full DOFs of ends a and b.
+        pivots: ``(k,)`` full DOFs eliminated by these equations.
+    """
+
+    name: str
+    locked: np.ndarray
+    D: np.ndarray
+    end_dofs: np.ndarray
+    pivots: np.ndarray
 
 
 def eliminate(model: Model, dm: DofMap) -> Elimination:
@@ -245,8 +323,10 @@ def eliminate(model: Model, dm: DofMap) -> Elimination:
     for s in model.supports:
         rows.append(support_rows(s.name, dm, s.nodes, s.components, s.values))
     for kc in model.kinematic_couplings:
+        _check_reference(dm, kc.reference, f"kinematic coupling {kc.name!r}")
         rows.append(kinematic_rows(kc.name, dm, X, kc.reference, kc.nodes, kc.components))
     for dc in model.distributing_couplings:
+        _check_reference(dm, dc.reference, f"distributing coupling {dc.name!r}")
         rows.append(distributing_rows(dc.name, dm, X, dc.reference, dc.nodes, dc.weights))
 
     n = dm.n_dofs
@@ -258,16 +338,18 @@ def eliminate(model: Model, dm: DofMap) -> Elimination:
         else np.zeros(0, np.int64)
     )
     _check_claims(dm, slave, owner, names)
-    A, g0 = _raw(n, rows, slave)
+    A0, g0 = _raw(n, rows, slave)
     owner_of = np.full(n, -1)
     owner_of[slave] = owner
-    T, g, retained = _resolve(n, slave, A, g0, lambda s: names[owner_of[s]])
+    T, g, retained = _resolve(n, slave, A0, g0, lambda s: names[owner_of[s]])
+    T0, retained0, n0 = T, retained, slave.size
 
     conn_rows: dict[str, np.ndarray] = {}
     conn_b: dict[str, np.ndarray] = {}
+    equations: list[ConnectorEquations] = []
     names_l = list(names)
-    A = A.tolil() if model.connectors else A
-    for c in model.connectors:
+    a_r, a_m, a_k = [], [], []  # COO of the connector rows of A
+    for c in model.connectors:  # one pass per connector (few); vectorised inside
         where = f"connector {c.name!r}"
         R = conn.connector_frame(c.axis, c.axis_b, where)
         locked, _ = conn.components(c.type, c.stiffness, where)
@@ -275,63 +357,101 @@ def eliminate(model: Model, dm: DofMap) -> Elimination:
             continue
         D = conn.relative_motion_matrix(X[c.a], X[c.b], R)[locked]  # (k, 12)
         end_dofs = np.concatenate([dm.offset[c.a] + np.arange(6), dm.offset[c.b] + np.arange(6)])
-        # Equations D [u_a; u_b] = 0 in retained DOFs: E ū = −D g_ends.
-        Tend = T[end_dofs]
-        E = (sp.csr_matrix(D) @ Tend).toarray()
+        # Equations D [u_a; u_b] = 0 in the retained DOFs: E ū = −D g_ends.
+        Es = (sp.csr_matrix(D) @ T[end_dofs]).tocsr()
+        Es.eliminate_zeros()
+        cols = np.unique(Es.indices)
+        E = Es[:, cols].toarray()  # (k, n_cols): only the columns the equations touch
         rhs = -D @ g[end_dofs]
-        cols = np.nonzero(np.abs(E).max(axis=0) > 0)[0]
-        b_cols = np.nonzero(np.abs(T[end_dofs[6:]]).toarray().max(axis=0) > 0)[0]
+        b_cols = np.unique(T[end_dofs[6:]].indices)
         conn_b[c.name] = retained[b_cols]
-        piv = _pick_pivots(E, cols, b_cols, where, c)
-        Ep = E[:, piv]
-        rest = np.setdiff1d(cols, piv)
+        piv_l = _pick_pivots(E, np.isin(cols, b_cols), where, c, dm, end_dofs, owner_of, names)
+        piv = cols[piv_l]
+        rest_l = np.setdiff1d(np.arange(cols.size), piv_l)
+        rest = cols[rest_l]
         # u_p = Ep⁻¹ (rhs − E_rest ū_rest)
-        Einv = np.linalg.inv(Ep)
-        coef = -Einv @ E[:, rest]
+        Einv = np.linalg.inv(E[:, piv_l])
+        coef = -Einv @ E[:, rest_l]  # (k, n_rest)
+        coef[np.abs(coef) <= 1e-14 * np.abs(coef).max(initial=1.0)] = 0.0
         gp = Einv @ rhs
         piv_full = retained[piv]
         idx = len(names_l)
         names_l.append(c.name)
-        for i, p in enumerate(piv_full):
-            nz = np.abs(coef[i]) > 1e-14 * np.abs(coef[i]).max(initial=1.0)
-            A[p, retained[rest[nz]]] = coef[i, nz]
-            g0[p] = gp[i]
+        i_r, i_c = np.nonzero(coef)
+        a_r.append(piv_full[i_r])
+        a_m.append(retained[rest[i_c]])
+        a_k.append(coef[i_r, i_c])
+        g0[piv_full] = gp
+        owner_of[piv_full] = idx
         slave = np.concatenate([slave, piv_full])
         owner = np.concatenate([owner, np.full(piv_full.size, idx)])
         conn_rows[c.name] = piv_full
-        # Incremental update of T: substitute the pivots.
+        equations.append(ConnectorEquations(c.name, np.asarray(locked), D, end_dofs, piv_full))
+        # Substitute the pivots: T ← T Sub, Sub = identity on the kept columns plus the pivot rows.
         keep = np.setdiff1d(np.arange(retained.size), piv)
-        Sub = sp.lil_matrix((retained.size, keep.size))
-        Sub[keep, np.arange(keep.size)] = 1.0
         pos = np.full(retained.size, -1)
         pos[keep] = np.arange(keep.size)
-        for i, p in enumerate(piv):
-            nz = np.abs(coef[i]) > 0
-            Sub[p, pos[rest[nz]]] = coef[i, nz]
+        Sub = sp.csr_matrix(
+            (
+                np.concatenate([np.ones(keep.size), coef[i_r, i_c]]),
+                (np.concatenate([keep, piv[i_r]]), np.concatenate([pos[keep], pos[rest[i_c]]])),
+            ),
+            shape=(retained.size, keep.size),
+        )
         gsub = np.zeros(retained.size)
         gsub[piv] = gp
         g = g + T @ gsub
-        T = (T @ Sub.tocsr()).tocsr()
+        T = (T @ Sub).tocsr()
         retained = retained[keep]
-    A = sp.csr_matrix(A)
+    A = A0
+    if a_r:
+        rr, mm, kk = np.concatenate(a_r), np.concatenate(a_m), np.concatenate(a_k)
+        A = (A0 + sp.csr_matrix((kk, (rr, mm)), shape=(n, n))).tocsr()
     T.eliminate_zeros()
-    return Elimination(T, g, retained, slave, A, owner, tuple(names_l), conn_rows, conn_b)
+    return Elimination(
+        T,
+        g,
+        retained,
+        slave,
+        A,
+        owner,
+        tuple(names_l),
+        conn_rows,
+        conn_b,
+        A0=A0,
+        T0=T0,
+        retained0=retained0,
+        n_stage0=n0,
+        equations=tuple(equations),
+    )
 
 
-def _pick_pivots(E: np.ndarray, cols: np.ndarray, b_cols: np.ndarray, where: str, c) -> np.ndarray:
-    """Pivot columns for the connector equations, preferring DOFs of side b."""
+def _check_reference(dm: DofMap, ref: int, where: str) -> None:
+    if dm.ndof[ref] != 6:
+        raise InputError(
+            f"{where}: its reference node {ref} carries no rotations (a solid node)",
+            fix="use a reference point (reference_points:) as the coupling reference",
+        )
+
+
+def _pick_pivots(
+    E: np.ndarray, on_b: np.ndarray, where: str, c, dm, end_dofs, owner_of, names
+) -> np.ndarray:
+    """Pivot columns (indices into ``E``) for the connector equations, preferring side b."""
     k = E.shape[0]
-    for cand in (np.intersect1d(cols, b_cols), cols):
+    for cand in (np.nonzero(on_b)[0], np.arange(E.shape[1])):
         if cand.size < k:
             continue
-        sub = E[:, cand]
-        _, Rq, perm = la.qr(sub, mode="economic", pivoting=True)
+        _, Rq, perm = la.qr(E[:, cand], mode="economic", pivoting=True)
         diag = np.abs(np.diag(Rq))
         if diag.size >= k and diag[k - 1] > 1e-10 * diag[0]:
             return np.sort(cand[perm[:k]])
-    raise InputError(
-        f"{where} ({c.type}) cannot be imposed: its locked relative motions are already fixed "
-        "by other constraints on both ends",
+    claims = sorted({names[o] for o in owner_of[end_dofs] if o >= 0})
+    node, _ = dm.node_of_dof()
+    raise ConstraintConflict(
+        f"{where} ({c.type}) cannot be imposed: the relative motions it locks are already fixed "
+        f"by {', '.join(map(repr, claims)) or 'other constraints'} on its ends "
+        f"(nodes {int(node[end_dofs[0]])} and {int(node[end_dofs[6]])})",
         fix="remove the redundant support/coupling, or make the connector free in those components",
     )
 
@@ -363,8 +483,8 @@ def _check_claims(dm: DofMap, slave: np.ndarray, owner: np.ndarray, names: tuple
     first, second = names[owner[order[i]]], names[owner[order[i + 1]]]
     node, comp = dm.node_of_dof()
     raise ConstraintConflict(
-        f"{dup.size} DOF(s) are claimed twice; first: node {int(node[dof])} {COMPONENTS[int(comp[dof])]} "
-        f"is claimed by both {first!r} and {second!r}",
+        f"{dup.size} DOF(s) are claimed twice; first: node {int(node[dof])} "
+        f"{COMPONENTS[int(comp[dof])]} is claimed by both {first!r} and {second!r}",
         fix="a DOF may be eliminated once: remove the support on coupled nodes, or take the node "
         "out of one of the coupling sets",
     )
