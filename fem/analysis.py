@@ -137,7 +137,7 @@ def load_vector(model: Model, dm: DofMap) -> np.ndarray:
 def resultant(
     dm: DofMap, X: np.ndarray, v: np.ndarray, dofs: np.ndarray | None = None
 ) -> np.ndarray:
-    """Force and moment about the origin ``(6,)`` of nodal vector ``v`` (optionally only ``dofs``)."""
+    """Force and moment about the origin ``(6,)`` of nodal vector ``v`` (or of its ``dofs``)."""
     node, comp = dm.node_of_dof()
     w = v[: node.size]
     if dofs is not None:
@@ -227,7 +227,7 @@ def analyse(model: Model, solver: str = "auto", timer: Timer | None = None) -> S
             ue = U[part.cells][..., :nc]
             acc = None if model.gravity is None else model.gravity.acceleration
             stresses[part.name] = elements.stress(part, model.points[part.cells], ue, acc)
-        cf, cm = _connector_results(model, dm, el, lam, U)
+        cf, cm = _connector_results(model, el, r, U)
     info = {"method": fac.method, **{k: v for k, v in fac.info.items() if k != "rtol"}}
     return Solution(
         model,
@@ -271,7 +271,14 @@ def _checks(model, dm, el, Kr, fr, ur, f, reactions, K, u) -> dict:
     scale = np.array([1, 1, 1, 1 / L, 1 / L, 1 / L])
     applied = resultant(dm, X, f) * scale
     total = (resultant(dm, X, f) + resultant(dm, X, reactions)) * scale
-    denom = max(np.linalg.norm(applied), 1e-12 * np.abs(f).sum(), 1e-300)
+    # DESIGN.md: |Σ R + Σ F| / |Σ F|.  When the applied loads cancel or vanish (a model
+    # driven by prescribed displacements) that reference is ~0; use the gross nodal
+    # loads and reactions instead so the check still measures relative imbalance.
+    gross = float(np.abs(f).sum() + np.abs(reactions).sum())
+    denom = float(np.linalg.norm(applied))
+    if denom < 1e-6 * gross:
+        denom = gross
+    denom = max(denom, 1e-300)
     eq = float(np.linalg.norm(total) / denom)
     energy = 0.5 * float(u @ (K @ u))
     checks = {
@@ -290,30 +297,21 @@ def _checks(model, dm, el, Kr, fr, ur, f, reactions, K, u) -> dict:
     return checks
 
 
-def _connector_results(model: Model, dm: DofMap, el: Elimination, lam: np.ndarray, U: np.ndarray):
+def _connector_results(model: Model, el: Elimination, r: np.ndarray, U: np.ndarray):
+    """Connector force on end b (locked components from the multipliers, springs −kΔ) and
+    relative motion, both in the connector frame."""
     forces: dict[str, list[float]] = {}
     motion: dict[str, list[float]] = {}
-    A = el.A
     X = model.points
+    locked = el.connector_forces(r)
     for c in model.connectors:  # one pass per connector (few), vectorised inside
         R = conn.connector_frame(c.axis, c.axis_b)
         D = conn.relative_motion_matrix(X[c.a], X[c.b], R)
-        ue = np.concatenate([U[c.a], U[c.b]])
-        rel = D @ ue
+        rel = D @ np.concatenate([U[c.a], U[c.b]])
         motion[c.name] = rel.tolist()
-        F = np.zeros(6)
-        rows = el.connector_rows.get(c.name)
-        if rows is not None and rows.size:
-            # Constraint force on DOFs: −λ_s on the pivot, +A[s, m] λ_s on its masters.
-            v = np.zeros(dm.n_dofs)
-            v[rows] = -lam[rows]
-            v += A[rows].T @ lam[rows]
-            res = resultant(dm, X, v, el.connector_b_side[c.name])
-            # moment about x_b rather than the origin
-            res[3:] -= np.cross(X[c.b], res[:3])
-            F = np.concatenate([R.T @ res[:3], R.T @ res[3:]])
+        F = np.array(locked.get(c.name, np.zeros(6)), dtype=float)
         for comp, k in c.stiffness.items():
             i = conn.LOCAL_COMPONENTS.index(comp)
-            F[i] += -k * rel[i]  # spring pulls b back towards a
+            F[i] += -k * rel[i]  # the spring pulls b back towards a
         forces[c.name] = F.tolist()
     return forces, motion

@@ -183,11 +183,6 @@ def test_grounded_connector_reaction_reaches_the_support():
         np.testing.assert_allclose(forces["J"], expect_on_b, rtol=1e-12)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="fem/analysis.py _connector_results takes the resultant over side-b retained DOFs; "
-    "a grounded end b has none, so it reports zero. Fix: use el.connector_forces(r).",
-)
 def test_solution_connector_force_on_grounded_end_b():
     model, on_bar = _beam_to_ground(True)
     sol = analyse(model)

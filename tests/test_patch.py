@@ -70,7 +70,7 @@ def test_patch_through_analysis(kind):
         Support(f"bc{i}", np.array([node]), (0, 1, 2), tuple(u_b[i])) for i, node in enumerate(bnd)
     )
     # A 1 N load on a supported DOF leaves u unchanged (the support takes it) but gives
-    # the equilibrium self-check a non-zero reference: see the xfail test below.
+    # the equilibrium self-check a non-zero reference (also covered without it below).
     load = NodalLoad("on_support", bnd[:1], np.array([1.0, 1.0, 1.0, 0, 0, 0]))
     model = Model(pts, (Part("patch", kind, cells, mat),), supports=supports, loads=(load,))
     sol = analyse(model, solver="superlu")
@@ -88,11 +88,6 @@ def test_patch_through_analysis(kind):
     np.testing.assert_allclose(sol.checks["reaction_sum"][:3], -1.0, atol=1e-9)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG fem/analysis.py _checks: equilibrium error divides by 1e-300 when no load "
-    "is applied, so every displacement-driven model fails its self-check",
-)
 def test_displacement_driven_model_passes_self_check():
     pts, cells = box_tet4((2, 2, 2))  # one interior node
     bnd = np.unique(boundary_facets(cells))
