@@ -61,9 +61,20 @@ class Names:
         raise self._missing("facet set (surface group)", name, self.mesh.facet_sets, loc)
 
     def rp(self, name: str, loc) -> int:
+        """A reference point, or a one-node set (e.g. a gmsh physical point at a beam end)."""
         if name in self.rps:
             return self.rps[name]
-        raise self._missing("reference point", name, self.rps, loc)
+        nodes = self.mesh.node_sets.get(name)
+        if nodes is not None and nodes.size == 1:
+            return int(nodes[0])
+        if nodes is not None:
+            raise InputError(
+                f"{name!r} is a node set of {nodes.size} nodes, not a single point",
+                self.where(*loc),
+                "name a reference point, or a gmsh physical point with one node",
+            )
+        have = list(self.rps) + [k for k, v in self.mesh.node_sets.items() if v.size == 1]
+        raise self._missing("reference point", name, have, loc)
 
 
 def build_model(case: Case, path: Path, lines: dict, mesh: MeshData | None = None) -> Model:
