@@ -220,6 +220,61 @@ def constraint_residual(p: Athena1Params, P: FloatArray, q: FloatArray) -> Float
     return np.stack([f1, f2, f3], axis=1)
 
 
+def circle_intersections(K: FloatArray, r0: FloatArray, r1: FloatArray) -> FloatArray:
+    """Both intersections of the circles |A| = r0 and |A - K| = r1 in a plane, ``(n, 2, 2)``.
+
+    K ``(n, 2)`` mm, r0, r1 ``(n,)`` mm.  With d = |K|, A = a K/d +- b K_perp/d,
+    a = (r0^2 - r1^2 + d^2) / (2 d), b = sqrt(r0^2 - a^2), K_perp = K turned by
+    +90 deg; index 0 is the + root (A counter-clockwise of K).  NaN where the
+    circles do not meet (b^2 < 0) or are concentric (d = 0).
+    """
+    d = np.hypot(K[:, 0], K[:, 1])
+    d = np.where(d > 0.0, d, np.nan)
+    ux, uz = K[:, 0] / d, K[:, 1] / d
+    a = (r0 * r0 - r1 * r1 + d * d) / (2.0 * d)
+    b = _sqrt_real(r0 * r0 - a * a)
+    plus = np.stack([a * ux - b * uz, a * uz + b * ux], axis=1)
+    minus = np.stack([a * ux + b * uz, a * uz - b * ux], axis=1)
+    return np.stack([plus, minus], axis=1)
+
+
+def outer_end_from_apex(
+    A: FloatArray, h: FloatArray, y: FloatArray, *, l4: float, l01: float, l03: float
+) -> FloatArray:
+    """P ``(n, k, 3)`` from apex positions A ``(n, k, 2)`` (X, Z relative to the rail axis).
+
+    Eq. (2)/(7): P lies on the ray rail -> A at radius R = l4 + h; Y_P = y ``(n,)`` (eq. 1).
+    """
+    scale = ((l4 + h) / np.where(h > 0.0, h, np.nan))[:, None]
+    return np.stack(
+        [
+            l01 + scale * A[..., 0],
+            np.broadcast_to(y[:, None], A.shape[:2]),
+            l03 + scale * A[..., 1],
+        ],
+        axis=-1,
+    )
+
+
+def assembly_modes(p: Athena1Params, q: FloatArray) -> FloatArray:
+    """Every solution P of eqs. (1)-(3) for joints q ``(n, >=3)``: ``(n, 2, 3)`` mm.
+
+    Closed form.  Eq. (1) fixes Y_P = l02 + a; eq. (2) puts the apex A on the
+    circle of radius h = sqrt(l1^2 - s^2) about the rail axis; eq. (3) puts it
+    on the circle of radius L = q3 + l2min + l5 about the slider
+    S = (l01 - sqrt(l3^2 - s^2), l03).  The two circle intersections are the
+    two assembly modes (mirror images in the line rail-S, Z = l03); NaN where
+    the triangle |h - cs| <= L <= h + cs fails (no real assembly).
+    """
+    a, s = carriage_coordinates(q[:, 0], q[:, 1], p.slider_reading)
+    h = _sqrt_real(p.l1**2 - s**2)
+    cs = _sqrt_real(p.l3**2 - s**2)
+    L = q[:, 2] + p.l2min + p.l5
+    K = np.stack([-cs, np.zeros_like(cs)], axis=1)
+    A = circle_intersections(K, h, L)
+    return outer_end_from_apex(A, h, p.l02 + a, l4=p.l4, l01=p.l01, l03=p.l03)
+
+
 def valid_position(p: Athena1Params, tip: FloatArray) -> BoolArray:
     """Validity mask of :func:`inverse_position` (workspace scans)."""
     return inverse_position(p, tip)[1]

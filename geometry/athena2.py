@@ -36,6 +36,8 @@ from geometry.athena1 import (
     _sqrt_real,
     carriage_coordinates,
     chain,
+    circle_intersections,
+    outer_end_from_apex,
     pose_mask,
     top_point,
 )
@@ -178,6 +180,29 @@ def constraint_residual(p: Athena2Params, P: FloatArray, q: FloatArray) -> Float
     return np.stack([f1, f2, f3], axis=1)
 
 
+def assembly_modes(p: Athena2Params, q: FloatArray) -> FloatArray | None:
+    """Every solution P of eqs. (6)-(8) for joints q ``(n, >=3)``: ``(n, 2, 3)`` mm.
+
+    Closed form (``eq10_reading: rail_axis``; ``None`` for ``printed``, whose
+    eq. (8) apex is measured from another centre and is not a circle in P).
+    Eq. (6) fixes Y_P; eq. (7) puts the apex A on the circle of radius h about
+    the rail axis; eq. (8) on the circle of radius l2 about the crank end
+    C = S + l2 (cos q3, sin q3), S = (l01 - sqrt(l3^2 - s10^2), l03).  The two
+    intersections are the two assembly modes of the coupler (mirror images in
+    the line rail-C), either crank branch.  With l1 = l3 (the case files)
+    |rail S| = |rail A| and |S C| = |C A|: rail-S-C-A is a kite, one root is
+    A = S itself (P at Z = l03, never reachable) and the roots merge at q3 = 0.
+    """
+    if p.eq10_reading != "rail_axis":
+        return None
+    a, s = carriage_coordinates(q[:, 0], q[:, 1], p.slider_reading)
+    h = _sqrt_real(p.l1**2 - s**2)
+    c10 = _sqrt_real(p.l3**2 - (0.5 * (q[:, 1] - q[:, 0])) ** 2)
+    K = np.stack([-c10 + p.l2 * np.cos(q[:, 2]), p.l2 * np.sin(q[:, 2])], axis=1)
+    A = circle_intersections(K, h, np.full_like(h, p.l2))
+    return outer_end_from_apex(A, h, p.l02 + a, l4=p.l4, l01=p.l01, l03=p.l03)
+
+
 def valid_position(p: Athena2Params, tip: FloatArray) -> BoolArray:
     """Validity mask of :func:`inverse_position` without computing q (workspace scans)."""
     return _crank(p, tip)[3]
@@ -214,6 +239,7 @@ __all__ = [
     "Athena2Params",
     "CrankBranch",
     "Eq10Reading",
+    "assembly_modes",
     "carriage_coordinates",
     "constraint_residual",
     "inverse_position",

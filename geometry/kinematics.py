@@ -3,9 +3,10 @@
 Instrument pose (psi, theta, phi, l_ins) <-> tip position E (RCM frame, mm)
 <-> active joints q = (q1, q2, q3, q4).  Inverse kinematics is closed form
 and vectorised over poses (:mod:`geometry.athena1`, :mod:`geometry.athena2`);
-forward kinematics is a vectorised damped Newton iteration on the
-constraint equations; the singularity measure is the condition number of the (dimensionless)
-position Jacobian dq/dE.
+forward kinematics enumerates the (at most two) assembly modes of the
+constraint equations in closed form, refines them by Newton and keeps the
+one the inverse kinematics maps back onto q; the singularity measure is
+the condition number of the (dimensionless) position Jacobian dq/dE.
 
 Angles are radians here, degrees only in case files.
 """
@@ -151,39 +152,20 @@ class FKSolution:
     residual: FloatArray
 
 
-def forward_kinematics(
-    params: Params,
-    q: FloatArray,
-    start: FloatArray,
-    *,
-    tol: float = 1e-10,
-    max_iter: int = 60,
-) -> FKSolution:
-    """Tip from active joints: damped Newton on the constraint equations, vectorised.
+def _newton(
+    mod, params: Params, P: FloatArray, q: FloatArray, tol: float, max_iter: int
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Damped Newton on f(P; q) = 0 from P ``(m, 3)``, vectorised; returns (P, f ``(m, 3)``, |f|).
 
-    Solves f(P; q) = 0 (eqs. 1-3 or 6-8, :func:`constraint_residual` of the
-    architecture module) for the outer instrument end P, starting from the P
-    of the ``start`` tips ``(n, 3)`` (or ``(3,)`` for all).  With q fixed the
-    equations are smooth in P, so the iteration does not stall at the fold
-    of the inverse map on the workspace boundary; a backtracking line search
-    on |f| makes it globally convergent in practice.  Eqs. (2)-(3) also hold
-    in the mirrored assembly mode, so the result is accepted only if the
-    inverse kinematics maps it back onto q (``converged``).  phi = q4 (eq. 4).
-
-    Args:
-        q: ``(n, 4)`` joints as returned by :func:`inverse_kinematics`.
-        start: initial tips, mm; any reachable tip works.
-        tol: |f| tolerance, mm.
+    Jacobian df/dP by central differences (step 1e-4 mm of a smooth
+    residual), backtracking on |f| (halving, at most 40 times).  A pose whose
+    Jacobian is singular or that finds no decreasing step stops where it is.
     """
-    q = np.atleast_2d(np.asarray(q, float))
-    n = q.shape[0]
-    mod = _module(params)
-    start = np.array(np.broadcast_to(np.asarray(start, float), (n, 3)))
-    P = mod.top_point(start, params.l)[0]
+    P = np.array(P, float)
     f = mod.constraint_residual(params, P, q)
     fn = np.linalg.norm(f, axis=1)
     active = np.isfinite(fn) & (fn > tol)
-    step = 1e-4  # mm, central differences of a smooth residual
+    step = 1e-4
     eye = step * np.eye(3)
     for _ in range(max_iter):
         if not active.any():
@@ -211,18 +193,86 @@ def forward_kinematics(
             P[rows[ok]], f[rows[ok]], fn[rows[ok]] = cand[ok], fc[ok], fcn[ok]
             accepted[sub[ok]] = True
             t[sub[~ok]] *= 0.5
-        # Singular J or no decreasing step: that pose stops and is reported unconverged.
         active[idx[~good]] = False
         active[idx[t < 2.0**-39]] = False
         active &= fn > tol
-    d = np.linalg.norm(P, axis=1)
-    l_ins = params.l - d
-    tip = -P * (l_ins / d)[:, None]
-    back = inverse_kinematics(params, tip, q[:, 3]).q
-    scale = _q_scale(params)
-    resid = np.linalg.norm((back[:, :3] - q[:, :3]) * scale, axis=1)
+    return P, f, fn
+
+
+def forward_kinematics(
+    params: Params,
+    q: FloatArray,
+    start: FloatArray | None = None,
+    *,
+    tol: float = 1e-10,
+    max_iter: int = 60,
+) -> FKSolution:
+    """Tip from active joints, vectorised: every assembly mode, Newton-refined, IK-checked.
+
+    1. Enumerate every solution P of the constraint equations f(P; q) = 0
+       (eqs. 1-3 / 6-8) in closed form (``assembly_modes`` of the
+       architecture module): eq. (1)/(6) fixes Y_P, eq. (2)/(7) and eq.
+       (3)/(8) put the apex on two circles in the plane Y = Y_P, so there are
+       at most two real solutions, and no start point or convergence basin
+       is involved.
+    2. Refine each by damped Newton on f (to |f| <= ``tol`` mm; the closed
+       form is already within rounding, so this is usually 0-1 iterations).
+    3. Accept a solution only if the inverse kinematics maps it back onto q
+       (``residual`` <= 1e-6 mm): this rejects the other assembly mode and,
+       for ATHENA-2, solutions on the other crank branch.  If both modes
+       were accepted the one nearest ``start`` would be returned (with the
+       case-file parameters the FK is unique: docs/kinematics.md).
+
+    Why not a joint-space continuation from ``start``: for ATHENA-2 with
+    l1 = l3 the two roots merge on the whole hyperplane q3 = 0 (a parallel
+    singularity outside the workspace, P at the rail height), and the
+    workspace has q3 of both signs, so every joint path between such poses
+    crosses a double root.  Only ``eq10_reading: printed`` (no closed form,
+    0 valid points) falls back to damped Newton from ``start``, which is then
+    required and not guaranteed to converge.
+
+    Args:
+        q: ``(n, 4)`` joints as returned by :func:`inverse_kinematics`.
+        start: ``(n, 3)`` or ``(3,)`` tips, mm: tie-break between two valid
+            modes; initial point of the ``printed`` fallback.
+        tol: |f| tolerance, mm.
+        max_iter: Newton iterations.
+
+    Returns:
+        :class:`FKSolution`; phi = q4 (eq. 4).  Where no mode maps back
+        (q outside the image of the IK) ``converged`` is False and the
+        closest candidate is returned.
+    """
+    q = np.atleast_2d(np.asarray(q, float))
+    n = q.shape[0]
+    mod = _module(params)
+    if start is not None:
+        start = np.array(np.broadcast_to(np.asarray(start, float), (n, 3)))
+    cand = mod.assembly_modes(params, q) if hasattr(mod, "assembly_modes") else None
+    if cand is None:
+        if start is None:
+            raise ValueError("this reading has no closed-form assembly modes: pass a start tip")
+        cand = mod.top_point(start, params.l)[0][:, None]
+    k = cand.shape[1]
+    qk = np.repeat(q, k, axis=0)
+    P, _, fn = _newton(mod, params, cand.reshape(-1, 3), qk, tol, max_iter)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        d = np.linalg.norm(P, axis=1)
+        l_ins = params.l - d
+        tip = -P * (l_ins / d)[:, None]
+        back = inverse_kinematics(params, tip, qk[:, 3]).q
+    resid = np.linalg.norm((back[:, :3] - qk[:, :3]) * _q_scale(params), axis=1)
+    ok = ((fn <= tol) & (resid <= 1e-6)).reshape(n, k)
+    # Pick per pose: an accepted mode (nearest the start), else the smallest residual.
+    score = np.where(np.isfinite(resid), resid, np.inf).reshape(n, k) + np.where(ok, 0.0, 1e300)
+    if start is not None:
+        dist = np.linalg.norm(tip.reshape(n, k, 3) - start[:, None], axis=2)
+        score = np.where(ok, np.where(np.isfinite(dist), dist, 0.0), score)
+    best = np.argmin(score, axis=1)
+    rows = np.arange(n) * k + best
+    tip, l_ins, resid = tip[rows], l_ins[rows], resid[rows]
     psi, theta, _ = pose_from_tip(tip)
-    converged = (fn <= tol) & (resid <= 1e-6)
+    converged = ok[np.arange(n), best]
     return FKSolution(tip, psi, theta, q[:, 3].copy(), l_ins, converged, resid)
 
 

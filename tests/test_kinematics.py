@@ -17,7 +17,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
-from geometry.athena1 import Athena1Params
+from geometry import athena1, athena2
+from geometry.athena1 import Athena1Params, top_point
 from geometry.athena2 import Athena2Params
 from geometry.kinematics import (
     condition_number,
@@ -27,6 +28,7 @@ from geometry.kinematics import (
     joint_positions,
     pose_from_tip,
     tip_from_pose,
+    valid_tips,
 )
 
 # Round numbers for hand computation: at theta = 0, l_ins = 200 the outer end
@@ -257,55 +259,183 @@ def _valid_grid(params, step=10.0):
 VALID = {"athena1": _valid_grid(A1), "athena2": _valid_grid(A2)}
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def _check_fk(params, target, start, phi=0.0):
+    """FK of IK(target) from start: converged, the same tip (and pose), phi = q4."""
+    target, start = np.atleast_2d(target), np.atleast_2d(start)
+    sol = inverse_kinematics(params, target, phi)
+    assert sol.valid.all()
+    fk = forward_kinematics(params, sol.q, start)
+    assert fk.converged.all(), fk.residual[~fk.converged]
+    # |f| < 1e-10 mm; near the serial singularities cond(J) ~ 1e5 keeps the tip within 1e-6 mm.
+    np.testing.assert_allclose(fk.tip, target, atol=1e-6)
+    np.testing.assert_array_equal(fk.phi, sol.q[:, 3])
+    psi, theta, l_ins = pose_from_tip(target)
+    # psi through the instrument direction: -pi and pi are the same, and psi is
+    # undefined at theta = 0 (where the signed zeros of the tip decide atan2).
+    np.testing.assert_allclose(
+        np.stack([np.sin(fk.theta) * np.cos(fk.psi), np.sin(fk.theta) * np.sin(fk.psi)]),
+        np.stack([np.sin(theta) * np.cos(psi), np.sin(theta) * np.sin(psi)]),
+        atol=1e-9,
+    )
+    np.testing.assert_allclose(
+        np.stack([fk.theta, fk.l_ins]),
+        np.stack([theta, l_ins]),
+        atol=1e-6,
+    )
+    return fk
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     arch=st.sampled_from(["athena1", "athena2"]),
     i=st.integers(0, 10**9),
     j=st.integers(0, 10**9),
-    jitter=st.tuples(*[st.floats(-4.0, 4.0)] * 3),
+    jitter=st.tuples(*[st.floats(-5.0, 5.0)] * 3),
+    start_jitter=st.tuples(*[st.floats(-5.0, 5.0)] * 3),
     phi=st.floats(-3.0, 3.0),
 )
-def test_ik_fk_round_trip(arch, i, j, jitter, phi):
+def test_ik_fk_round_trip(arch, i, j, jitter, start_jitter, phi):
+    # Target and start drawn independently over the whole valid workspace: FK must
+    # converge for BOTH architectures from any valid start.
     params = A1 if arch == "athena1" else A2
     pts = VALID[arch]
     target = pts[i % len(pts)] + np.array(jitter)
-    start = pts[j % len(pts)]
-    sol = inverse_kinematics(params, target[None], phi)
-    if not sol.valid[0]:
-        return  # jitter left the workspace: nothing to invert
-    if arch == "athena2":
-        # Known limitation (docs/kinematics.md): from a far start about 1.5 % of
-        # ATHENA-2 solves stop unconverged at the crank-branch boundary.  A far
-        # start must never give a wrong pose; a start within 30 mm must converge.
-        far = forward_kinematics(params, sol.q, start)
-        if far.converged[0]:
-            np.testing.assert_allclose(far.tip[0], target, atol=1e-4)
-        start = target + 30.0 * np.array([0.6, -0.48, 0.64]) * (2 * (i % 2) - 1)
-        if not inverse_kinematics(params, start[None]).valid[0]:
-            start = target + np.array(jitter) * 2.0
-    fk = forward_kinematics(params, sol.q, start)
-    assert fk.converged[0], fk.residual
-    # Newton stops at |f| < 1e-10 mm; with cond(J) up to ~1e4 near the boundary the
-    # tip error stays below 1e-4 mm.
-    np.testing.assert_allclose(fk.tip[0], target, atol=1e-4)
-    assert fk.phi[0] == phi
-    psi, theta, l_ins = pose_from_tip(target[None])
-    # psi compared through its unit vector: -pi and pi are the same direction.
-    np.testing.assert_allclose(
-        [np.cos(fk.psi[0]), np.sin(fk.psi[0]), fk.theta[0], fk.l_ins[0]],
-        [np.cos(psi[0]), np.sin(psi[0]), theta[0], l_ins[0]],
-        atol=1e-6,
-    )
+    start = pts[j % len(pts)] + np.array(start_jitter)
+    if not valid_tips(params, np.stack([target, start])).all():
+        return  # jitter left the workspace: not a valid pair
+    _check_fk(params, target, start, phi)
+
+
+def _extreme_poses(params):
+    """Worst-case valid tips of the 10 mm grid: workspace corners and nearest-singular poses."""
+    pts = VALID["athena1" if isinstance(params, Athena1Params) else "athena2"]
+    q = inverse_kinematics(params, pts).q
+    P, _ = top_point(pts, params.l)
+    s = 0.5 * (q[:, 1] - q[:, 0])
+    picks = [np.argmin(s), np.argmax(s)]  # s -> 0: l1 links stretched (serial singularity)
+    for k in range(3):
+        picks += [
+            np.argmin(pts[:, k]),
+            np.argmax(pts[:, k]),
+            np.argmin(q[:, k]),
+            np.argmax(q[:, k]),
+        ]
+    if isinstance(params, Athena2Params):
+        # |S A| / (2 l2) -> 1: crank and coupler aligned (serial singularity of eq. 8).
+        h = np.sqrt(params.l1**2 - s**2)
+        R = np.hypot(P[:, 0] - params.l01, P[:, 2] - params.l03)
+        A = np.stack([P[:, 0] - params.l01, P[:, 2] - params.l03], axis=1) * (h / R)[:, None]
+        SA = np.hypot(A[:, 0] + np.sqrt(params.l3**2 - s**2), A[:, 1])
+        picks += [np.argmax(SA), np.argmin(np.abs(q[:, 2]))]
+    return pts[np.unique(picks)]
+
+
+def _near_singular_tips(params, eps):
+    """Valid tips within eps of a serial singularity, built from the chain geometry.
+
+    ATHENA-1/2: s = eps (l1 links almost stretched, R = l4 + sqrt(l1^2 - eps^2)),
+    swept over the apex angle lambda and Y_P; ATHENA-2 additionally |S A| =
+    2 l2 - eps (crank and coupler almost aligned), found by bisection along
+    rays from a valid interior tip.
+    """
+    lam = np.radians(np.linspace(-150, -30, 121))
+    y = np.linspace(-200, 200, 41)
+    lam, y = (v.ravel() for v in np.meshgrid(lam, y))
+    R = params.l4 + np.sqrt(params.l1**2 - eps**2)
+    P = np.stack([params.l01 + R * np.cos(lam), y, params.l03 + R * np.sin(lam)], axis=1)
+    d = np.linalg.norm(P, axis=1)
+    tips = -P * ((params.l - d) / d)[:, None]
+    tips = tips[valid_tips(params, tips)]
+    if isinstance(params, Athena2Params):
+        # Bisection on the coupler reach: tips where the crank IK just becomes complex.
+        rng = np.random.default_rng(5)
+        centre = tip_from_pose(math.pi, math.radians(30.0), 150.0)
+        u = rng.normal(size=(400, 3))
+        u /= np.linalg.norm(u, axis=1)[:, None]
+        lo, hi = np.zeros(400), np.full(400, 400.0)
+        for _ in range(60):  # bisection steps, vectorised over rays
+            mid = 0.5 * (lo + hi)
+            q = inverse_kinematics(params, centre + mid[:, None] * u).q
+            real = np.isfinite(q[:, 2])
+            lo, hi = np.where(real, mid, lo), np.where(real, hi, mid)
+        edge = centre + (lo - eps)[:, None] * u
+        tips = np.concatenate([tips, edge[valid_tips(params, edge)]])
+    return tips
+
+
+@pytest.mark.parametrize("params", [A1, A2], ids=["athena1", "athena2"])
+def test_fk_worst_pairs(params):
+    # Every ordered pair of extreme poses (corners, joint extremes, nearest-singular).
+    ext = _extreme_poses(params)
+    a, b = np.meshgrid(np.arange(len(ext)), np.arange(len(ext)))
+    _check_fk(params, ext[a.ravel()], ext[b.ravel()])
+    # Near the serial singularities (FK is well posed there, the IK is not: at
+    # eps = 0 the acceptance check |IK(tip) - q| would amplify 1e-13 mm of tip
+    # rounding to ~1e-5 mm): target eps away, start at the far extreme poses.
+    for eps in (1e-1, 1e-3):
+        near = _near_singular_tips(params, eps)
+        assert len(near) > 20
+        starts = ext[np.arange(len(near)) % len(ext)]
+        _check_fk(params, near, starts)
+        _check_fk(params, starts, near)  # and starting from the near-singular pose
+
+
+def test_fk_crosses_the_athena2_parallel_singularity():
+    # With l1 = l3 the roots of eqs. (6)-(8) merge at q3 = 0 (apex on the slider):
+    # every joint path between q3 > 0 and q3 < 0 crosses it, which is where the
+    # former Newton-from-start failed.  Both signs are in the workspace.
+    pts = VALID["athena2"]
+    q3 = inverse_kinematics(A2, pts).q[:, 2]
+    pos, neg = pts[q3 > 0], pts[q3 < 0]
+    assert len(pos) > 100 and len(neg) > 100
+    rng = np.random.default_rng(11)
+    tp, tn = pos[rng.choice(len(pos), 500)], neg[rng.choice(len(neg), 500)]
+    _check_fk(A2, tp, tn)
+    _check_fk(A2, tn, tp)
+
+
+@pytest.mark.parametrize("params", [A1, A2], ids=["athena1", "athena2"])
+def test_fk_assembly_modes_unique_in_workspace(params):
+    # The other assembly mode never maps back onto q (so FK is unique and the
+    # start cannot select a wrong pose); both modes satisfy the constraints.
+    pts = VALID["athena1" if isinstance(params, Athena1Params) else "athena2"]
+    q = inverse_kinematics(params, pts).q
+    modes = (athena1 if isinstance(params, Athena1Params) else athena2).assembly_modes(params, q)
+    for k in range(2):
+        f = (athena1 if isinstance(params, Athena1Params) else athena2).constraint_residual(
+            params, modes[:, k], q
+        )
+        good = np.isfinite(f).all(axis=1)
+        assert np.abs(f[good]).max() < 1e-8
+    fk = forward_kinematics(params, q)  # no start needed
+    assert fk.converged.all()
+    np.testing.assert_allclose(fk.tip, pts, atol=1e-6)
+    d = np.linalg.norm(modes - top_point(pts, params.l)[0][:, None], axis=2)
+    assert np.all(np.sort(d, axis=1)[:, 0] < 1e-8)  # one mode is the pose itself
+    assert not valid_tips(
+        params, _tips_from_P(params, modes[np.arange(len(q)), np.argmax(d, 1)])
+    ).any()
+
+
+def _tips_from_P(params, P):
+    d = np.linalg.norm(P, axis=1)
+    return -P * ((params.l - d) / d)[:, None]
+
+
+def test_fk_flags_unreachable_joints():
+    # Joints no tip produces (ATHENA-1 piston longer than h + cs): converged False, no exception.
+    q = inverse_kinematics(A1, VALID["athena1"][:3]).q
+    q[:, 2] = 5000.0
+    fk = forward_kinematics(A1, q, VALID["athena1"][:3])
+    assert not fk.converged.any()
 
 
 def test_fk_vectorised_many_starts():
-    pts = VALID["athena1"]
-    rng = np.random.default_rng(3)
-    target = pts[rng.choice(len(pts), 300)]
-    q = inverse_kinematics(A1, target).q
-    fk = forward_kinematics(A1, q, pts[rng.choice(len(pts), 300)])
-    assert fk.converged.all()
-    np.testing.assert_allclose(fk.tip, target, atol=1e-4)
+    for params, arch in ((A1, "athena1"), (A2, "athena2")):
+        pts = VALID[arch]
+        rng = np.random.default_rng(3)
+        target = pts[rng.choice(len(pts), 2000)]
+        _check_fk(params, target, pts[rng.choice(len(pts), 2000)])
 
 
 # ---------------------------------------------------------------- singularity measure
