@@ -62,8 +62,6 @@ class Elimination:
         slaves: ``(n_slaves,)`` eliminated DOFs, ``A`` ``(n_dofs, n_dofs)`` their raw rows
             (connector rows are written in the DOFs retained when they were eliminated).
         owner: ``(n_slaves,)`` index into ``names`` of the constraint claiming each slave.
-        connector_rows: ``{connector name: slave DOFs of its equations}``.
-        connector_b_side: ``{connector name: full DOFs carrying side b}``.
         A0 / T0 / retained0: rows, map and retained DOFs of supports and couplings alone
             (the first ``n_stage0`` slaves), before any connector is eliminated.
         equations: the connectors' locked equations, in elimination order.
@@ -76,8 +74,6 @@ class Elimination:
     A: sp.csr_matrix
     owner: np.ndarray
     names: tuple[str, ...]
-    connector_rows: dict[str, np.ndarray]
-    connector_b_side: dict[str, np.ndarray]
     A0: sp.csr_matrix | None = None
     T0: sp.csr_matrix | None = None
     retained0: np.ndarray | None = None
@@ -344,8 +340,6 @@ def eliminate(model: Model, dm: DofMap) -> Elimination:
     T, g, retained = _resolve(n, slave, A0, g0, lambda s: names[owner_of[s]])
     T0, retained0, n0 = T, retained, slave.size
 
-    conn_rows: dict[str, np.ndarray] = {}
-    conn_b: dict[str, np.ndarray] = {}
     equations: list[ConnectorEquations] = []
     names_l = list(names)
     a_r, a_m, a_k = [], [], []  # COO of the connector rows of A
@@ -364,7 +358,6 @@ def eliminate(model: Model, dm: DofMap) -> Elimination:
         E = Es[:, cols].toarray()  # (k, n_cols): only the columns the equations touch
         rhs = -D @ g[end_dofs]
         b_cols = np.unique(T[end_dofs[6:]].indices)
-        conn_b[c.name] = retained[b_cols]
         piv_l = _pick_pivots(E, np.isin(cols, b_cols), where, c, dm, end_dofs, owner_of, names)
         piv = cols[piv_l]
         rest_l = np.setdiff1d(np.arange(cols.size), piv_l)
@@ -385,7 +378,6 @@ def eliminate(model: Model, dm: DofMap) -> Elimination:
         owner_of[piv_full] = idx
         slave = np.concatenate([slave, piv_full])
         owner = np.concatenate([owner, np.full(piv_full.size, idx)])
-        conn_rows[c.name] = piv_full
         equations.append(ConnectorEquations(c.name, np.asarray(locked), D, end_dofs, piv_full))
         # Substitute the pivots: T ← T Sub, Sub = identity on the kept columns plus the pivot rows.
         keep = np.setdiff1d(np.arange(retained.size), piv)
@@ -416,8 +408,6 @@ def eliminate(model: Model, dm: DofMap) -> Elimination:
         A,
         owner,
         tuple(names_l),
-        conn_rows,
-        conn_b,
         A0=A0,
         T0=T0,
         retained0=retained0,

@@ -4,9 +4,10 @@ Three layers, cheapest first:
 
 1. :func:`check_structure` — a reduced DOF with no stiffness at all (an unattached
    reference point, a node with no element) is reported directly.
-2. :func:`check_conditioning` — after the solve, two steps of block inverse iteration
-   with the existing factorisation estimate the smallest eigenvalues of the reduced
-   matrix; a ratio to the largest diagonal below ``MECHANISM_RATIO`` is a mechanism.
+2. After the solve, :func:`fem.analysis.analyse` solves two random probes with the same
+   factorisation (one step of inverse iteration) and estimates the smallest eigenvalue
+   of the reduced matrix; a ratio to the largest diagonal below ``MECHANISM_RATIO`` is a
+   mechanism and goes to 3.
 3. :func:`diagnose` — near-zero-energy modes (shift-invert block iteration) are
    expanded to the full model and described: for each part the rigid motion fitted to
    its nodes (translation along / rotation about which axis), for each connector the
@@ -56,22 +57,6 @@ def check_structure(model: Model, dm: DofMap, el: Elimination, Kr: sp.csr_matrix
         fix="attach the reference point (coupling/connector), support it, or give the joint a "
         "stiffness in that component",
     )
-
-
-def check_conditioning(model, dm, el, K, Kr, fac) -> None:
-    """Estimate λ_min(Kr) with the factorisation; diagnose when it is numerically zero."""
-    n = Kr.shape[0]
-    rng = np.random.default_rng(0)
-    Z = rng.standard_normal((n, min(4, n)))
-    for _ in range(2):
-        Z, _ = np.linalg.qr(fac.solve(Z))
-    if not np.isfinite(Z).all():
-        diagnose(model, dm, el, K, Kr)
-        raise SolverError("the solver returned non-finite values and no mechanism was found")
-    H = Z.T @ (Kr @ Z)
-    lam_min = float(np.linalg.eigvalsh(0.5 * (H + H.T))[0])
-    if lam_min < MECHANISM_RATIO * Kr.diagonal().max():
-        diagnose(model, dm, el, K, Kr)
 
 
 def near_null_modes(Kr: sp.csr_matrix, k: int = 6, iters: int = 8) -> tuple[np.ndarray, np.ndarray]:
