@@ -109,24 +109,33 @@ def describe_mode(model: Model, dm: DofMap, el: Elimination, z: np.ndarray) -> s
     U = np.zeros((dm.n_nodes, 6))
     U[node, comp] = u[: node.size]
     X = model.points
-    amp = np.abs(U[:, :3]).max() or 1.0
+    has_rot = dm.ndof == 6
+    U[~has_rot, 3:] = 0.0
+    L = float(np.linalg.norm(X.max(axis=0) - X.min(axis=0))) or 1.0
+    # translations and rotations × model size, so a part spinning about its own axis
+    # (beam nodes on the axis barely translate) still counts as moving
+    amp = max(np.abs(U[:, :3]).max(), L * np.abs(U[:, 3:]).max()) or 1.0
     moving = []
     for p in model.parts:
         nodes = np.unique(p.cells)
         un = U[nodes, :3]
-        if np.abs(un).max() < 1e-3 * amp:
+        rn = U[nodes, 3:]
+        if max(np.abs(un).max(), L * np.abs(rn).max()) < 1e-3 * amp:
             continue
         c = X[nodes].mean(axis=0)
         d = X[nodes] - c
-        # u ≈ t + θ × d  →  least squares for (t, θ)
-        G = np.zeros((nodes.size, 3, 6))
-        G[:, :, :3] = np.eye(3)
+        size = np.linalg.norm(d, axis=1).max() or 1.0
+        # u ≈ t + θ × d on every node, and size·θ_node ≈ size·θ on 6-DOF nodes → (t, θ)
+        G = np.zeros((nodes.size, 6, 6))
+        G[:, :3, :3] = np.eye(3)
         G[:, 0, 4], G[:, 0, 5] = d[:, 2], -d[:, 1]
         G[:, 1, 3], G[:, 1, 5] = -d[:, 2], d[:, 0]
         G[:, 2, 3], G[:, 2, 4] = d[:, 1], -d[:, 0]
-        sol = np.linalg.lstsq(G.reshape(-1, 6), un.ravel(), rcond=None)[0]
+        rot = has_rot[nodes]
+        G[rot, 3:, 3:] = size * np.eye(3)
+        rhs = np.concatenate([un, size * rn], axis=1)
+        sol = np.linalg.lstsq(G.reshape(-1, 6), rhs.ravel(), rcond=None)[0]
         t, th = sol[:3], sol[3:]
-        size = np.linalg.norm(d, axis=1).max() or 1.0
         if np.linalg.norm(th) * size > 0.2 * np.linalg.norm(t):
             # rotation: find the axis point closest to the centroid, p = c + (θ × t)/|θ|²
             piv = c + np.cross(th, t) / (th @ th)

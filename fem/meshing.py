@@ -153,7 +153,30 @@ def _from_gmsh_model() -> MeshData:
             lines = merged.get("line3", merged.get("line"))
             if lines is not None:
                 cell_sets[name] = ("line", split_line3(lines) if lines.shape[1] == 3 else lines)
-    return MeshData(points, cell_sets, node_sets, facet_sets)
+    return compact(MeshData(points, cell_sets, node_sets, facet_sets))
+
+
+def compact(mesh: MeshData) -> MeshData:
+    """Drop nodes that no set uses (e.g. arc centre points of gmsh's built-in kernel).
+
+    Such nodes would carry DOFs without stiffness and stop the run as a mechanism;
+    gmsh's own .msh export drops them too.  Node indices are renumbered consistently.
+    """
+    used = [c.ravel() for _, c in mesh.cell_sets.values()]
+    used += [v.ravel() for v in mesh.node_sets.values()] + [
+        f.ravel() for f in mesh.facet_sets.values()
+    ]
+    keep = np.unique(np.concatenate(used)) if used else np.zeros(0, np.int64)
+    if keep.size == mesh.points.shape[0]:
+        return mesh
+    new = np.full(mesh.points.shape[0], -1, dtype=np.int64)
+    new[keep] = np.arange(keep.size)
+    return MeshData(
+        mesh.points[keep],
+        {k: (t, new[c]) for k, (t, c) in mesh.cell_sets.items()},
+        {k: new[v] for k, v in mesh.node_sets.items()},
+        {k: new[f] for k, f in mesh.facet_sets.items()},
+    )
 
 
 def read_meshio(path: Path) -> MeshData:
@@ -184,7 +207,7 @@ def read_meshio(path: Path) -> MeshData:
                 conn, ctype = split_line3(conn), "line"
             cell_sets[name] = (ctype, conn)
             node_sets.setdefault(name, np.unique(conn))
-    return MeshData(np.asarray(m.points, float)[:, :3], cell_sets, node_sets, facet_sets)
+    return compact(MeshData(np.asarray(m.points, float)[:, :3], cell_sets, node_sets, facet_sets))
 
 
 def load_mesh(path: Path, **gmsh_options) -> MeshData:

@@ -235,13 +235,6 @@ def test_connector_without_spring_on_a_free_component_exits_2(tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG fem/mechanism.py:112-127 (describe_mode): the rigid-motion fit uses node "
-    "translations only (amp and the lstsq on U[:, :3]); a beam spinning about its own axis "
-    "has ~0 translations, so the axis printed is round-off noise. Fix: include the rotation "
-    "rows (θ_node = θ) of 6-DOF nodes in the fit and in amp (scaled by the part size).",
-)
 def test_mechanism_message_names_the_spin_axis_of_a_beam(tmp_path, capsys):
     # spherical with rx (about Z) and rz (about Y) sprung: ry = rotation about +X is free,
     # i.e. the arm spins about its own axis, the X axis through the origin.
@@ -298,15 +291,6 @@ def test_wrong_model_exits_2_with_file_and_line(
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG fem/meshing.py:112 (_from_gmsh_model): every gmsh node becomes a model node, "
-    "also those of geometry no physical group uses (e.g. the centre point of a Circle arc in "
-    "the built-in kernel), and analysis.build_dofmap (fem/analysis.py:62) gives them 3 DOFs "
-    "with no stiffness → 'node ... (in no part) is free'. Fix: keep only the nodes of "
-    "physical-group elements (as gmsh's own .msh export does) or give nodes in no part, "
-    "reference point or connector zero DOFs.",
-)
 def test_unused_gmsh_point_does_not_make_a_mechanism(tmp_path):
     geo = tmp_path / "arc.geo"
     geo.write_text(
