@@ -55,12 +55,19 @@ def mesh_for(target: float) -> Path:
     out = CACHE / f"cantilever_{int(target)}.npz"
     if out.exists():
         return out
-    # DOFs ≈ a h^(−b): fit on two coarse meshes, then mesh once at the predicted size
-    hs = np.array([3.0, 2.0])
-    n = np.array([3 * load_mesh(GEO, order=2, size=h).points.shape[0] for h in hs])
-    b, log_a = np.polyfit(-np.log(hs), np.log(n), 1)
-    h = float(np.exp((log_a - np.log(target)) / b))
-    m = load_mesh(GEO, order=2, size=h)
+    # DOFs ≈ a h^(−b) with b drifting (surface vs volume nodes): fit on two meshes, then
+    # secant steps in log-log on the last two meshes until within 10 % of the target
+    hs = [1.5, 1.0]
+    meshes = [load_mesh(GEO, order=2, size=h) for h in hs]
+    ns = [3 * mm.points.shape[0] for mm in meshes]
+    for _ in range(3):
+        b, log_a = np.polyfit(-np.log(hs[-2:]), np.log(ns[-2:]), 1)
+        h = float(np.exp((log_a - np.log(target)) / b))
+        m = load_mesh(GEO, order=2, size=h)
+        hs.append(h)
+        ns.append(3 * m.points.shape[0])
+        if abs(ns[-1] / target - 1) < 0.1:
+            break
     np.savez(
         out,
         points=m.points,
