@@ -73,10 +73,15 @@ def build_dofmap(model: Model) -> DofMap:
 def assemble(
     model: Model, dm: DofMap, timer: Timer | None = None
 ) -> tuple[sp.csr_matrix, np.ndarray]:
-    """Global stiffness ``(n_dofs, n_dofs)`` N/mm and gravity load ``(n_dofs,)`` N."""
+    """Global stiffness ``(n_dofs, n_dofs)`` N/mm and gravity load ``(n_dofs,)`` N.
+
+    Each chunk of cells is summed to CSR on its own (duplicates collapse ~3× for TET10),
+    then all chunks are merged by one more COO → CSR pass: linear in the number of
+    chunks, where adding CSR matrices one by one would be quadratic.
+    """
     timer = timer or null_timer()
     n = dm.n_dofs
-    K = sp.csr_matrix((n, n))
+    pieces: list[sp.csr_matrix] = [_connector_springs(model, dm)]
     fg = np.zeros(n)
     acc = None if model.gravity is None else np.asarray(model.gravity.acceleration, float)
     for part in model.parts:
@@ -85,11 +90,25 @@ def assemble(
             cells = part.cells[s : s + CHUNK_CELLS]
             X = model.points[cells]
             dofs = dm.element_dofs(cells, nc)
-            K = K + assemble_matrix(elements.stiffness(part, X), dofs, n)
+            pieces.append(assemble_matrix(elements.stiffness(part, X), dofs, n))
             if acc is not None:
                 fg += assemble_vector(elements.body_load(part, X, acc), dofs, n)
-    K = K + _connector_springs(model, dm)
-    K = sp.csr_matrix(K)
+    pieces = [p for p in pieces if p.nnz]
+    if not pieces:
+        K = sp.csr_matrix((n, n))
+    elif len(pieces) == 1:
+        K = pieces[0]
+    else:
+        coo = [p.tocoo() for p in pieces]
+        del pieces
+        K = sp.coo_matrix(
+            (
+                np.concatenate([c.data for c in coo]),
+                (np.concatenate([c.row for c in coo]), np.concatenate([c.col for c in coo])),
+            ),
+            shape=(n, n),
+        ).tocsr()
+    K.sum_duplicates()
     K.sort_indices()
     return K, fg
 
