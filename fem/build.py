@@ -77,27 +77,14 @@ class Names:
         raise self._missing("reference point", name, have, loc)
 
 
+GEOMETRY_SUFFIXES = (".geo", ".step", ".stp", ".brep", ".igs", ".iges")
+SECTION_TYPES_WITH_NU = ("circle", "tube", "rectangle", "hollow_rectangle", "i_section")
+
+
 def build_model(case: Case, path: Path, lines: dict, mesh: MeshData | None = None) -> Model:
     """Resolve the case against its mesh (meshing it if needed) and build the model."""
     path = Path(path)
-    if mesh is None:
-        mfile = (path.parent / case.mesh.file).resolve()
-        opts = {
-            "order": case.mesh.order,
-            "size": case.mesh.size,
-            "size_min": case.mesh.size_min,
-            "threads": case.mesh.threads,
-        }
-        try:
-            mesh = (
-                load_mesh(mfile, **opts)
-                if mfile.suffix.lower() in (".geo", ".step", ".stp", ".brep", ".igs", ".iges")
-                else load_mesh(mfile)
-            )
-        except InputError as exc:
-            raise InputError(
-                exc.what, yamlio.where(path, lines, ("mesh", "file")), exc.fix
-            ) from None
+    mesh = _mesh(case, path, lines) if mesh is None else mesh
     n_mesh = mesh.points.shape[0]
     rp_xyz = np.array([r.at for r in case.reference_points], float).reshape(-1, 3)
     rps = {r.name: n_mesh + i for i, r in enumerate(case.reference_points)}
@@ -107,157 +94,161 @@ def build_model(case: Case, path: Path, lines: dict, mesh: MeshData | None = Non
         )
     points = np.vstack([mesh.points, rp_xyz])
     names = Names(path, lines, mesh, rps)
+    parts = tuple(_part(ps, ("parts", i), names) for i, ps in enumerate(case.parts))
+    kin, dist = _couplings(case, names, points)
+    loads, gravity = _loads(case, names, points, parts)
+    return Model(
+        points,
+        parts,
+        dict(mesh.node_sets),
+        dict(mesh.facet_sets),
+        rps,
+        _supports(case, names),
+        kin,
+        dist,
+        _connectors(case, names),
+        loads,
+        gravity,
+    )
 
+
+def _mesh(case: Case, path: Path, lines: dict) -> MeshData:
+    mfile = (path.parent / case.mesh.file).resolve()
+    opts = {}
+    if mfile.suffix.lower() in GEOMETRY_SUFFIXES:
+        m = case.mesh
+        opts = {"order": m.order, "size": m.size, "size_min": m.size_min, "threads": m.threads}
+    try:
+        return load_mesh(mfile, **opts)
+    except InputError as exc:
+        where = yamlio.where(path, lines, ("mesh", "file"))
+        raise InputError(exc.what, where, exc.fix) from None
+
+
+def _part(ps, loc: tuple, names: Names) -> Part:
     from materials import material_from_spec
 
-    parts = []
-    for i, ps in enumerate(case.parts):
-        loc = ("parts", i)
-        if ps.cells not in mesh.cell_sets:
-            raise names._missing("cell set", ps.cells, mesh.cell_sets, (*loc, "cells"))
-        ctype, cells = mesh.cell_sets[ps.cells]
-        kind = KIND_OF_CELL.get(ctype)
-        if kind is None:
+    mesh = names.mesh
+    if ps.cells not in mesh.cell_sets:
+        raise names._missing("cell set", ps.cells, mesh.cell_sets, (*loc, "cells"))
+    ctype, cells = mesh.cell_sets[ps.cells]
+    kind = KIND_OF_CELL.get(ctype)
+    if kind is None:
+        raise InputError(f"cells of type {ctype} cannot form a part", names.where(*loc, "cells"))
+    for key, val, ok in (
+        ("section", ps.section, kind == "beam2"),
+        ("orientation", ps.orientation, kind == "beam2"),
+        ("thickness", ps.thickness, kind == "tri3"),
+    ):
+        if val is not None and not ok:
             raise InputError(
-                f"cells of type {ctype} cannot form a part", names.where(*loc, "cells")
+                f"{key} does not apply to {kind} cells", names.where(*loc, key), f"remove {key}"
             )
-        mat = material_from_spec(ps.material, names.where(*loc, "material"))
-        section = orientation = thickness = None
-        if kind == "beam2":
-            if ps.section is None or ps.orientation is None:
-                raise InputError(
-                    f"part {ps.name!r} is made of line cells (beams): it needs section and orientation",
-                    names.where(*loc),
-                    "e.g. section: {type: tube, outer_diameter: 20, wall: 2}, orientation: [0, 0, 1]",
-                )
-            from fem.sections import section_from_spec
+    mat = material_from_spec(ps.material, names.where(*loc, "material"))
+    section = orientation = thickness = None
+    if kind == "beam2":
+        if ps.section is None or ps.orientation is None:
+            raise InputError(
+                f"part {ps.name!r} is made of line cells (beams): it needs section and orientation",
+                names.where(*loc),
+                "e.g. section: {type: tube, outer_diameter: 20, wall: 2}, orientation: [0, 0, 1]",
+            )
+        from fem.sections import section_from_spec
 
-            spec = dict(ps.section)
-            spec.setdefault("nu", mat.nu) if spec.get("type") in (
-                "circle",
-                "tube",
-                "rectangle",
-                "hollow_rectangle",
-                "i_section",
-            ) else None
-            section = section_from_spec(spec, names.where(*loc, "section"))
-            orientation = np.asarray(ps.orientation, float)
-        elif kind == "tri3":
-            if ps.thickness is None:
-                raise InputError(
-                    f"part {ps.name!r} is made of triangles (shells): it needs thickness",
-                    names.where(*loc),
-                    "add thickness: <mm>",
-                )
-            thickness = float(ps.thickness)
-        for key, val, ok in (
-            ("section", ps.section, kind == "beam2"),
-            ("orientation", ps.orientation, kind == "beam2"),
-            ("thickness", ps.thickness, kind == "tri3"),
-        ):
-            if val is not None and not ok:
-                raise InputError(
-                    f"{key} does not apply to {kind} cells", names.where(*loc, key), f"remove {key}"
-                )
-        parts.append(Part(ps.name, kind, cells, mat, section, orientation, thickness))
+        spec = dict(ps.section)
+        if spec.get("type") in SECTION_TYPES_WITH_NU:
+            spec.setdefault("nu", mat.nu)  # Cowper's shear coefficients depend on ν
+        section = section_from_spec(spec, names.where(*loc, "section"))
+        orientation = np.asarray(ps.orientation, float)
+    elif kind == "tri3":
+        if ps.thickness is None:
+            raise InputError(
+                f"part {ps.name!r} is made of triangles (shells): it needs thickness",
+                names.where(*loc),
+                "add thickness: <mm>",
+            )
+        thickness = float(ps.thickness)
+    return Part(ps.name, kind, cells, mat, section, orientation, thickness)
 
-    supports = []
+
+def _target_nodes(names: Names, spec, loc: tuple) -> np.ndarray:
+    """Nodes of ``spec.nodes`` (a set) or ``spec.reference`` (one point)."""
+    if spec.nodes:
+        return names.node_set(spec.nodes, (*loc, "nodes"))
+    return np.array([names.rp(spec.reference, (*loc, "reference"))])
+
+
+def _supports(case: Case, names: Names) -> tuple[Support, ...]:
+    out = []
     for i, s in enumerate(case.supports):
-        loc = ("supports", i)
-        nodes = (
-            names.node_set(s.nodes, (*loc, "nodes"))
-            if s.nodes
-            else np.array([names.rp(s.reference, (*loc, "reference"))])
-        )
+        nodes = _target_nodes(names, s, ("supports", i))
         comps = [COMPONENT_INDEX[c] for c in s.fix] + [COMPONENT_INDEX[c] for c in s.prescribed]
         vals = [0.0] * len(s.fix) + list(s.prescribed.values())
-        supports.append(
-            Support(
-                s.name or f"support[{i}] ({s.nodes or s.reference})",
-                nodes,
-                tuple(comps),
-                tuple(vals),
-            )
-        )
+        name = s.name or f"support[{i}] ({s.nodes or s.reference})"
+        out.append(Support(name, nodes, tuple(comps), tuple(vals)))
+    return tuple(out)
 
+
+def _couplings(case: Case, names: Names, points: np.ndarray):
     kin, dist = [], []
     for i, c in enumerate(case.couplings):
         loc = ("couplings", i)
         ref = names.rp(c.reference, (*loc, "reference"))
         nodes = names.node_set(c.nodes, (*loc, "nodes"))
         if c.type == "kinematic":
-            comps = tuple(
-                COMPONENT_INDEX[d] for d in (c.dofs or ["ux", "uy", "uz", "rx", "ry", "rz"])
-            )
+            comps = tuple(COMPONENT_INDEX[d] for d in (c.dofs or COMPONENT_INDEX))
             kin.append(KinematicCoupling(c.name, ref, nodes, comps))
+            continue
+        if c.weighting == "area":  # tributary area ∫ N_a dA of each node
+            fac = names.facet_set(c.nodes, (*loc, "nodes"))
+            N, dA = surface.area_vectors(points[fac])
+            wa = np.einsum("eq,qa->ea", np.linalg.norm(dA, axis=2), N)
+            w = np.bincount(fac.ravel(), weights=wa.ravel(), minlength=points.shape[0])[nodes]
         else:
-            if c.weighting == "area":
-                fac = names.facet_set(c.nodes, (*loc, "nodes"))
-                N, dA = surface.area_vectors(points[fac])
-                wa = np.einsum("eq,qa->ea", np.linalg.norm(dA, axis=2), N)
-                w = np.bincount(fac.ravel(), weights=wa.ravel(), minlength=points.shape[0])[nodes]
-            else:
-                w = np.ones(nodes.size)
-            dist.append(DistributingCoupling(c.name, ref, nodes, w))
+            w = np.ones(nodes.size)
+        dist.append(DistributingCoupling(c.name, ref, nodes, w))
+    return tuple(kin), tuple(dist)
 
-    connectors = []
+
+def _connectors(case: Case, names: Names) -> tuple[Connector, ...]:
+    out = []
     for i, c in enumerate(case.connectors):
         loc = ("connectors", i)
-        connectors.append(
-            Connector(
-                c.name,
-                c.type,
-                names.rp(c.a, (*loc, "a")),
-                names.rp(c.b, (*loc, "b")),
-                np.asarray(c.axis, float),
-                None if c.axis_b is None else np.asarray(c.axis_b, float),
-                dict(c.stiffness),
-            )
+        axis_b = None if c.axis_b is None else np.asarray(c.axis_b, float)
+        a, b = names.rp(c.a, (*loc, "a")), names.rp(c.b, (*loc, "b"))
+        out.append(
+            Connector(c.name, c.type, a, b, np.asarray(c.axis, float), axis_b, dict(c.stiffness))
         )
+    return tuple(out)
 
-    loads, gravity = [], None
-    solid_cells = [p.cells for p in parts if p.kind in ("tet4", "tet10")]
+
+def _loads(case: Case, names: Names, points: np.ndarray, parts: tuple[Part, ...]):
+    loads: list = []
+    gravity = None
+    solid_cells = [p.cells[:, :4] for p in parts if p.kind in ("tet4", "tet10")]
     for i, ld in enumerate(case.loads):
         loc = ("loads", i)
-        nm = ld.name or f"load[{i}]"
+        name = ld.name or f"load[{i}]"
         if ld.type == "gravity":
             if gravity is not None:
-                raise InputError("gravity given twice", names.where(*loc))
+                raise InputError("gravity given twice", names.where(*loc), "keep one")
             gravity = Gravity(np.asarray(ld.acceleration, float))
         elif ld.type in ("force", "moment"):
-            nodes = (
-                names.node_set(ld.nodes, (*loc, "nodes"))
-                if ld.nodes
-                else np.array([names.rp(ld.reference, (*loc, "reference"))])
-            )
             vec = np.asarray(ld.total, float)
-            total = (
-                np.concatenate([vec, np.zeros(3)])
-                if ld.type == "force"
-                else np.concatenate([np.zeros(3), vec])
-            )
-            loads.append(NodalLoad(nm, nodes, total))
+            zero = np.zeros(3)
+            total = np.concatenate([vec, zero] if ld.type == "force" else [zero, vec])
+            loads.append(NodalLoad(name, _target_nodes(names, ld, loc), total))
+        elif ld.type == "traction":
+            fac = names.facet_set(ld.facets, (*loc, "facets"))
+            loads.append(SurfaceLoad(name, fac, total=np.asarray(ld.total, float)))
         else:
             fac = names.facet_set(ld.facets, (*loc, "facets"))
-            if ld.type == "traction":
-                loads.append(SurfaceLoad(nm, fac, total=np.asarray(ld.total, float)))
-            else:
-                if not solid_cells:
-                    raise InputError(
-                        "pressure needs a solid part to orient the surface", names.where(*loc)
-                    )
-                inward = inward_normals(fac, np.vstack([c[:, :4] for c in solid_cells]), points)
-                loads.append(SurfaceLoad(nm, fac, pressure=float(ld.value), inward=inward))
-    return Model(
-        points,
-        tuple(parts),
-        dict(mesh.node_sets),
-        dict(mesh.facet_sets),
-        rps,
-        tuple(supports),
-        tuple(kin),
-        tuple(dist),
-        tuple(connectors),
-        tuple(loads),
-        gravity,
-    )
+            if not solid_cells:
+                raise InputError(
+                    "pressure needs a solid part to orient the surface",
+                    names.where(*loc),
+                    "use a traction (total force) on shells",
+                )
+            inward = inward_normals(fac, np.vstack(solid_cells), points)
+            loads.append(SurfaceLoad(name, fac, pressure=float(ld.value), inward=inward))
+    return tuple(loads), gravity

@@ -203,6 +203,15 @@ def parse(data: Any, path: Path, lines: dict) -> Case:
     """Validate raw YAML data; raise one :class:`InputError` listing every problem."""
     if not isinstance(data, dict):
         raise InputError("a case file is a YAML mapping (name:, mesh:, parts:, ...)", str(path))
+    if "architecture" in data and "mesh" not in data:
+        # A robot case (geometry/): its structural model is built from the kinematics,
+        # which fem.run does not do yet.
+        raise InputError(
+            f"case declares architecture {data['architecture']!r}: the structural model of a "
+            "robot architecture is not available in fem.run yet",
+            yamlio.where(path, lines, ("architecture",)),
+            f"run its kinematics and workspace with: python -m geometry.workspace {path}",
+        )
     try:
         return Case.model_validate(data)
     except ValidationError as exc:

@@ -12,6 +12,9 @@ def _num(v, spec=".4g") -> str:
 
 
 def write_report(path: Path, case: Case, res: dict, images: list[str]) -> None:
+    load = None if res["load_N"] is None else sum(x * x for x in res["load_N"]) ** 0.5
+    k_load = res["stiffness_along_load_N_per_mm"]
+    eq_res = f"{res['equilibrium_error']:.1e} / {res['residual']:.1e}"
     lines = [f"# {case.name}", ""]
     if case.description:
         lines += [case.description.strip(), ""]
@@ -19,13 +22,13 @@ def write_report(path: Path, case: Case, res: dict, images: list[str]) -> None:
         "| quantity | value |",
         "| --- | --- |",
         f"| tip displacement δ [mm] | {_num(res['tip_displacement_magnitude_mm'])} |",
-        f"| tip load F [N] | {_num(None if res['load_N'] is None else sum(x * x for x in res['load_N']) ** 0.5)} |",
+        f"| tip load F [N] | {_num(load)} |",
         f"| stiffness K = F/δ [N/mm] (eq. 11) | {_num(res['stiffness_N_per_mm'])} |",
-        f"| stiffness along the load F²/(F·δ) [N/mm] | {_num(res['stiffness_along_load_N_per_mm'])} |",
+        f"| stiffness along the load F²/(F·δ) [N/mm] | {_num(k_load)} |",
         f"| peak von Mises [MPa] | {_num(res['von_mises_peak_MPa'])} |",
         f"| DOFs / elements | {res['dofs']:,} / {res['elements']:,} |",
         f"| solver | {res['solver'].get('method')} |",
-        f"| equilibrium error / residual | {res['equilibrium_error']:.1e} / {res['residual']:.1e} |",
+        f"| equilibrium error / residual | {eq_res} |",
         "",
         "| part | elements | peak von Mises [MPa] | of yield |",
         "| --- | --- | --- | --- |",
@@ -42,9 +45,8 @@ def write_report(path: Path, case: Case, res: dict, images: list[str]) -> None:
             "| --- | --- | --- |",
         ]
         for name, f in res["connector_forces"].items():
-            lines.append(
-                f"| {name} | {' '.join(f'{x:.4g}' for x in f[:3])} | {' '.join(f'{x:.4g}' for x in f[3:])} |"
-            )
+            force, moment = (" ".join(f"{x:.4g}" for x in v) for v in (f[:3], f[3:]))
+            lines.append(f"| {name} | {force} | {moment} |")
     lines += [""] + [f"![{img}]({img})" for img in images]
     lines += [
         "",

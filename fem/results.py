@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 
 from fem.analysis import Solution, resultant
-from fem.build import Names  # noqa: F401  (re-exported for callers resolving names)
 from fem.case import Case
 from fem.elements import von_mises
 

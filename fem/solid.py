@@ -98,7 +98,11 @@ def body_load(geo: Geometry, density: float, acceleration: np.ndarray) -> np.nda
 
 
 def strain(geo: Geometry, ue: np.ndarray) -> np.ndarray:
-    """Small-strain tensor at quadrature points ``(n_cells, n_qp, 3, 3)`` from ``ue`` ``(n_cells, n_nodes, 3)``."""
+    """Small strain at the quadrature points ``(n_cells, n_qp, 3, 3)``.
+
+    Args:
+        ue: ``(n_cells, n_nodes, 3)`` nodal displacements, mm.
+    """
     grad = np.einsum("eai,eqaj->eqij", ue, geo.dN)
     return 0.5 * (grad + grad.transpose(0, 1, 3, 2))
 

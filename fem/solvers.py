@@ -79,11 +79,12 @@ class Factorization:
     K: sp.csr_matrix
     info: dict = field(default_factory=dict)
     _impl: object = None
+    _upper: sp.csr_matrix | None = None  # PARDISO keeps the upper triangle it factored
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         t = time.perf_counter()
         if self.method == "pardiso":
-            x = self._impl.solve(self._impl_A, b)
+            x = self._impl.solve(self._upper, b)
         elif self.method == "superlu":
             x = self._impl.solve(b)
         else:
@@ -121,7 +122,7 @@ def factorize(
             except Exception as exc:  # pypardiso raises PyPardisoError on zero pivots
                 raise SolverError(f"PARDISO factorisation failed: {exc}") from exc
         f._impl = solver
-        f._impl_A = upper
+        f._upper = upper
     elif m == "superlu":
         f._impl = spla.splu(K.tocsc())
     elif m == "amg":

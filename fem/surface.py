@@ -11,7 +11,7 @@ from fem import quadrature
 
 
 def shape(n_nodes: int, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Shape functions ``(n_qp, n)`` and reference gradients ``(n_qp, n, 2)`` at ``xi`` ``(n_qp, 2)``."""
+    """Shape functions ``(n_qp, n)`` and reference gradients ``(n_qp, n, 2)`` at ``xi``."""
     L = np.column_stack([1 - xi[:, 0] - xi[:, 1], xi[:, 0], xi[:, 1]])
     dL = np.array([[-1.0, -1.0], [1.0, 0.0], [0.0, 1.0]])
     if n_nodes == 3:

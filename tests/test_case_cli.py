@@ -184,3 +184,10 @@ def test_images_render_off_screen(tmp_path):
     # the beam and the colour bar cover a few percent of the frame, never nothing
     assert 0.01 < coloured.mean() < 0.6
     assert "![von_mises.png](von_mises.png)" in (out / "report.md").read_text()
+
+
+def test_robot_case_gets_a_clear_message(capsys):
+    """cases/athena1.yaml is a kinematic case: fem.run says so instead of 20 schema errors."""
+    assert main([str(ROOT / "cases" / "athena1.yaml"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "athena1.yaml:" in err and "geometry.workspace" in err
