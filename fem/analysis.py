@@ -204,19 +204,7 @@ def analyse(model: Model, solver: str = "auto", timer: Timer | None = None) -> S
             mechanism.diagnose(model, dm, el, K, Kr)  # raises MechanismError if it finds one
             raise
     with timer.stage("solve"):
-        # The load case and two random probes in one call: one step of inverse iteration
-        # on the probes estimates λ_min(Kr) for free; a mechanism makes it ~1e-16·max diag.
-        probes = np.random.default_rng(0).standard_normal((Kr.shape[0], 2))
-        sol_block = fac.solve(np.column_stack([fr, probes]))
-        ur, Z = sol_block[:, 0], sol_block[:, 1:]
-        if not np.isfinite(sol_block).all() or _lambda_min(Kr, Z) < (
-            mechanism.MECHANISM_RATIO * Kr.diagonal().max()
-        ):
-            mechanism.diagnose(model, dm, el, K, Kr)
-            if not np.isfinite(sol_block).all():
-                raise SolverError(
-                    "the solver returned non-finite values and no mechanism was found"
-                )
+        ur = _solve_and_probe(model, dm, el, K, Kr, fr, fac)
     u = el.expand(ur)
     with timer.stage("recover"):
         r = K @ u - f
@@ -250,6 +238,37 @@ def analyse(model: Model, solver: str = "auto", timer: Timer | None = None) -> S
         info,
         dict(timer.timings),
     )
+
+
+def _solve_and_probe(model, dm, el, K, Kr, fr, fac) -> np.ndarray:
+    """Solve the load case and probe for a mechanism with the same factorisation.
+
+    Two random probes get one step of inverse iteration: the Rayleigh–Ritz value on them
+    estimates λ_min(Kr), which a mechanism makes ~1e-16 · max diag.  Direct solvers take
+    the probes in the same call (nearly free); AMG-CG solves them to a loose 1e-3, enough
+    for a ratio threshold of 1e-11, and a probe that does not converge is itself a sign.
+    """
+    probes = np.random.default_rng(0).standard_normal((Kr.shape[0], 2))
+    if fac.method == "amg":
+        try:
+            ur = fac.solve(fr)
+        except SolverError:
+            mechanism.diagnose(model, dm, el, K, Kr)
+            raise
+        try:
+            Z = fac.solve(probes, rtol=1e-3, maxiter=300)
+        except SolverError:
+            mechanism.diagnose(model, dm, el, K, Kr)
+            return ur  # slow probe convergence, but no mechanism found
+    else:
+        block = fac.solve(np.column_stack([fr, probes]))
+        ur, Z = block[:, 0], block[:, 1:]
+    finite = bool(np.isfinite(ur).all() and np.isfinite(Z).all())
+    if not finite or _lambda_min(Kr, Z) < mechanism.MECHANISM_RATIO * Kr.diagonal().max():
+        mechanism.diagnose(model, dm, el, K, Kr)
+        if not finite:
+            raise SolverError("the solver returned non-finite values and no mechanism was found")
+    return ur
 
 
 def _lambda_min(Kr: sp.csr_matrix, Z: np.ndarray) -> float:

@@ -81,14 +81,15 @@ class Factorization:
     _impl: object = None
     _upper: sp.csr_matrix | None = None  # PARDISO keeps the upper triangle it factored
 
-    def solve(self, b: np.ndarray) -> np.ndarray:
+    def solve(self, b: np.ndarray, rtol: float | None = None, maxiter: int = 2000) -> np.ndarray:
+        """Solve for ``b`` ``(n,)`` or ``(n, k)``; ``rtol``/``maxiter`` only affect AMG-CG."""
         t = time.perf_counter()
         if self.method == "pardiso":
             x = self._impl.solve(self._upper, b)
         elif self.method == "superlu":
             x = self._impl.solve(b)
         else:
-            x = _amg_solve(self, b)
+            x = _amg_solve(self, b, self.info["rtol"] if rtol is None else rtol, maxiter)
         self.info["solve_s"] = self.info.get("solve_s", 0.0) + time.perf_counter() - t
         return x
 
@@ -138,7 +139,7 @@ def factorize(
     return f
 
 
-def _amg_solve(f: Factorization, b: np.ndarray) -> np.ndarray:
+def _amg_solve(f: Factorization, b: np.ndarray, rtol: float, maxiter: int) -> np.ndarray:
     M = f._impl.aspreconditioner(cycle="V")
     cols = b[:, None] if b.ndim == 1 else b
     out = np.empty_like(cols, dtype=float)
@@ -149,9 +150,7 @@ def _amg_solve(f: Factorization, b: np.ndarray) -> np.ndarray:
         def cb(_xk, count=count):
             count[0] += 1
 
-        x, info = spla.cg(
-            f.K, cols[:, j], rtol=f.info["rtol"], atol=0.0, M=M, maxiter=2000, callback=cb
-        )
+        x, info = spla.cg(f.K, cols[:, j], rtol=rtol, atol=0.0, M=M, maxiter=maxiter, callback=cb)
         if info != 0:
             raise SolverError(f"AMG-CG did not converge in {count[0]} iterations (info={info})")
         out[:, j] = x

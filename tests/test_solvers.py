@@ -91,7 +91,8 @@ def test_auto_choice(system, monkeypatch):
         solvers.factorize(K, "cholmod")
 
 
-def test_unsupported_model_is_a_mechanism_not_a_solution(system):
+@pytest.mark.parametrize("method", ["superlu", "pardiso", "amg"])
+def test_unsupported_model_is_a_mechanism_not_a_solution(system, method):
     # A free-floating block: K has six rigid-body modes.  Every back-end may "solve" a
     # numerically singular system, so analyse must diagnose it instead of returning u.
     m, _, _, _ = system
@@ -100,8 +101,8 @@ def test_unsupported_model_is_a_mechanism_not_a_solution(system):
         (Part("beam", "tet10", m.cell_sets["beam"][1], MAT),),
         loads=(NodalLoad("P", m.node_sets["tip"], np.array([0, 0, -100.0, 0, 0, 0])),),
     )
-    with pytest.raises(MechanismError):
-        analyse(model, solver="superlu")
+    with pytest.raises(MechanismError, match="6 free motion"):
+        analyse(model, solver=method)
 
 
 def test_analyse_gives_same_answer_with_every_backend(system):
