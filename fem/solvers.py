@@ -155,5 +155,5 @@ def _amg_solve(f: Factorization, b: np.ndarray, rtol: float, maxiter: int) -> np
             raise SolverError(f"AMG-CG did not converge in {count[0]} iterations (info={info})")
         out[:, j] = x
         iters.append(count[0])
-    f.info["cg_iterations"] = iters
+    f.info.setdefault("cg_iterations", []).extend(iters)
     return out[:, 0] if b.ndim == 1 else out
