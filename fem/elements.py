@@ -14,6 +14,7 @@ import scipy.sparse as sp
 
 from fem import solid
 from fem.model import Part
+from fem.stress import von_mises
 
 
 @dataclass(frozen=True)
@@ -35,12 +36,6 @@ class PartStress:
     cell_von_mises: np.ndarray
     peak_von_mises: float
     qp_peak: float
-
-
-def von_mises(s: np.ndarray) -> np.ndarray:
-    """Von Mises stress of tensors ``(..., 3, 3)`` → ``(...)`` MPa."""
-    dev = s - np.trace(s, axis1=-2, axis2=-1)[..., None, None] * np.eye(3) / 3
-    return np.sqrt(1.5 * np.einsum("...ij,...ij->...", dev, dev))
 
 
 def _nodal_average(cells: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -70,7 +65,7 @@ def stiffness(part: Part, X: np.ndarray) -> np.ndarray:
 
         s = part.section
         return beam.beam_stiffness(
-            X, m.E, m.G, s.A, s.Iy, s.Iz, s.J, s.Avy, s.Avz, part.orientation
+            X, E=m.E, G=m.G, **s.stiffness_props(), orientation=part.orientation
         )
     if part.kind == "tri3":
         from fem import shell
@@ -122,16 +117,11 @@ def stress(
         vm = beam.beam_von_mises(
             X,
             ue.reshape(ue.shape[0], -1),
-            m.E,
-            m.G,
-            s.A,
-            s.Iy,
-            s.Iz,
-            s.J,
-            s.Avy,
-            s.Avz,
-            part.orientation,
-            s,
+            E=m.E,
+            G=m.G,
+            **s.stiffness_props(),
+            orientation=part.orientation,
+            section=s,
             line_load=line_load,
         )
         nodes = np.unique(cells.ravel())

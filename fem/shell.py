@@ -33,6 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from fem.errors import InputError
+from fem.stress import von_mises
 
 __all__ = [
     "DRILLING_PENALTY",
@@ -385,13 +386,6 @@ def shell_stress(X: np.ndarray, Ue: np.ndarray, thickness, E: float, nu: float) 
     sl[..., 0, 0], sl[..., 1, 1] = s[..., 0], s[..., 1]
     sl[..., 0, 1] = sl[..., 1, 0] = s[..., 2]
     return np.einsum("nki,nlkm,nmj->nlij", R, sl, R)
-
-
-def von_mises(sigma: np.ndarray) -> np.ndarray:
-    """Von Mises equivalent stress ``sqrt(3/2 s:s)`` of ``(..., 3, 3)`` tensors, MPa."""
-    sigma = np.asarray(sigma, dtype=float)
-    dev = sigma - np.trace(sigma, axis1=-2, axis2=-1)[..., None, None] * np.eye(3) / 3.0
-    return np.sqrt(1.5 * np.einsum("...ij,...ij->...", dev, dev))
 
 
 def split_quads(points: np.ndarray, quads: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
