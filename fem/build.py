@@ -95,6 +95,8 @@ def build_model(case: Case, path: Path, lines: dict, mesh: MeshData | None = Non
     points = np.vstack([mesh.points, rp_xyz])
     names = Names(path, lines, mesh, rps)
     parts = tuple(_part(ps, ("parts", i), names) for i, ps in enumerate(case.parts))
+    if case.output.tip is not None:
+        names.node_set(case.output.tip, ("output", "tip"))  # must resolve: an error otherwise
     kin, dist = _couplings(case, names, points)
     loads, gravity = _loads(case, names, points, parts)
     return Model(

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from fem.analysis import Solution
-from fem.elements import von_mises
+from fem.stress import von_mises
 
 
 def _grid(sol: Solution, scale: float):

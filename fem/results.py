@@ -9,41 +9,37 @@ import numpy as np
 
 from fem.analysis import Solution, resultant
 from fem.case import Case
-from fem.elements import von_mises
+from fem.stress import von_mises
 
 
 def tip_quantities(case: Case, sol: Solution) -> dict:
-    """Tip displacement (mean over the set or the reference point) and the load applied there."""
+    """Tip displacement (mean over the set, or the reference point) and the force applied
+    there; stiffness is None when no force acts at the tip (K = F/δ would mean nothing)."""
     tip = case.output.tip
     if tip is None:
         return {}
     model = sol.model
     if tip in model.reference_points:
         nodes = np.array([model.reference_points[tip]])
-    elif tip in model.node_sets:
+    else:  # build_model checked that the name resolves
         nodes = model.node_sets[tip]
-    else:
-        return {}
     d = sol.displacement[nodes].mean(axis=0)
     F = np.zeros(3)
-    for i, ld in enumerate(case.loads):
-        if ld.type == "force" and (ld.reference == tip or ld.nodes == tip):
-            F += np.asarray(model.loads[_load_index(case, i)].total[:3])
+    for ld in case.loads:
+        if ld.type == "force" and tip in (ld.reference, ld.nodes):
+            F += np.asarray(ld.total, float)
     mag = float(np.linalg.norm(d))
-    out = {
+    loaded = bool(np.any(F)) and mag > 0
+    return {
         "tip": tip,
         "tip_displacement_mm": d.tolist(),
         "tip_displacement_magnitude_mm": mag,
         "load_N": F.tolist(),
-        "stiffness_N_per_mm": float(np.linalg.norm(F) / mag) if mag > 0 else None,
-        "stiffness_along_load_N_per_mm": float(F @ F / (F @ d)) if abs(F @ d) > 0 else None,
+        "stiffness_N_per_mm": float(np.linalg.norm(F) / mag) if loaded else None,
+        "stiffness_along_load_N_per_mm": float(F @ F / (F @ d))
+        if loaded and abs(F @ d) > 0
+        else None,
     }
-    return out
-
-
-def _load_index(case: Case, i: int) -> int:
-    """Index into model.loads of case load ``i`` (gravity is not in model.loads)."""
-    return sum(1 for ld in case.loads[:i] if ld.type != "gravity")
 
 
 def versions() -> dict:

@@ -191,3 +191,12 @@ def test_robot_case_gets_a_clear_message(capsys):
     assert main([str(ROOT / "cases" / "athena1.yaml"), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "athena1.yaml:" in err and "geometry.workspace" in err
+
+
+def test_unknown_tip_is_an_error_not_a_blank_result(tmp_path, capsys):
+    case = _copy_case(
+        tmp_path, CANTILEVER.read_text().replace("output: {tip: tip}", "output: {tip: tipp}")
+    )
+    assert main([str(case), "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "output.tip" in err and "did you mean 'tip'" in err
