@@ -174,8 +174,14 @@ def rigid_body_modes(dm: DofMap, X: np.ndarray) -> np.ndarray:
     return B
 
 
-def analyse(model: Model, solver: str = "auto", timer: Timer | None = None) -> Solution:
+def analyse(
+    model: Model, solver: str = "auto", timer: Timer | None = None, rtol: float = 1e-10
+) -> Solution:
     """Run the linear static analysis of ``model``.
+
+    Args:
+        solver: ``auto``, ``pardiso``, ``amg`` or ``superlu`` (see :mod:`fem.solvers`).
+        rtol: relative residual of the iterative (AMG-CG) path.
 
     Raises:
         MechanismError: the constrained model can move without strain (names parts/joints).
@@ -199,7 +205,7 @@ def analyse(model: Model, solver: str = "auto", timer: Timer | None = None) -> S
         method = solvers.choose(Kr, solver)
         B = el.T.T @ rigid_body_modes(dm, model.points) if method == "amg" else None
         try:
-            fac = solvers.factorize(Kr, method, near_null=B)
+            fac = solvers.factorize(Kr, method, near_null=B, rtol=rtol)
         except SolverError:
             mechanism.diagnose(model, dm, el, K, Kr)  # raises MechanismError if it finds one
             raise
@@ -210,7 +216,9 @@ def analyse(model: Model, solver: str = "auto", timer: Timer | None = None) -> S
         r = K @ u - f
         lam = el.multipliers(r)
         reactions = _support_reactions(model, el, lam)
-        checks = _checks(model, dm, el, Kr, fr, ur, f, reactions, K, u)
+        # an iterative solve is only as good as its tolerance; a direct one must be ~exact
+        tol = max(1e-6, 10 * rtol) if fac.method == "amg" else 1e-6
+        checks = _checks(model, dm, Kr, fr, ur, f, reactions, K, u, tol)
         node, comp = dm.node_of_dof()
         U = np.full((dm.n_nodes, 6), np.nan)
         U[node, comp] = u[: node.size]
@@ -288,7 +296,7 @@ def _support_reactions(model: Model, el: Elimination, lam: np.ndarray) -> np.nda
     return R
 
 
-def _checks(model, dm, el, Kr, fr, ur, f, reactions, K, u) -> dict:
+def _checks(model, dm, Kr, fr, ur, f, reactions, K, u, tol: float) -> dict:
     res = np.linalg.norm(Kr @ ur - fr) / max(np.linalg.norm(fr), 1e-300)
     X = model.points
     L = float(np.linalg.norm(X.max(axis=0) - X.min(axis=0))) or 1.0
@@ -312,10 +320,10 @@ def _checks(model, dm, el, Kr, fr, ur, f, reactions, K, u) -> dict:
         "reaction_sum": resultant(dm, X, reactions).tolist(),
         "applied_sum": resultant(dm, X, f).tolist(),
     }
-    if not (res < 1e-6 and eq < 1e-6):
+    if not (res < tol and eq < tol):
         raise SolverError(
             f"self-check failed: relative residual {res:.2e}, equilibrium error {eq:.2e} "
-            "(both should be < 1e-6); the model is probably ill-conditioned — check for "
+            f"(both should be < {tol:.0e}); the model is probably ill-conditioned — check for "
             "near-mechanisms (very soft connector springs) or try solver: pardiso"
         )
     return checks

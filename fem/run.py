@@ -91,7 +91,7 @@ def run(
         case, lines = load_case(case_path, overrides)
     with timer.stage("mesh"):
         model = build_model(case, case_path, lines)
-    sol = analyse(model, case.solver.method, timer)
+    sol = analyse(model, case.solver.method, timer, case.solver.rtol)
     res = results.results_dict(case, sol)
     out = Path(out) if out is not None else Path("reports") / case.name
     out.parent.mkdir(parents=True, exist_ok=True)

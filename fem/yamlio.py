@@ -74,7 +74,11 @@ def where(path: Path, lines: dict[Loc, int], loc: Loc) -> str:
 
 
 def apply_overrides(data: Any, overrides: list[str]) -> Any:
-    """``--set a.b.0.c=value`` overrides; the value is parsed as (safe) YAML."""
+    """``--set a.b.0.c=value`` overrides; the value is parsed as (safe) YAML.
+
+    Missing mapping keys along the path are created (the schema validates the result, so
+    a misspelt key is still reported); list items must exist.
+    """
     for item in overrides:
         if "=" not in item:
             raise InputError(f"--set {item!r} is not key=value", fix="e.g. --set mesh.size=3")
@@ -83,6 +87,8 @@ def apply_overrides(data: Any, overrides: list[str]) -> Any:
         parts: list[str | int] = [int(p) if p.isdigit() else p for p in key.split(".")]
         node = data
         for i, p in enumerate(parts[:-1]):
+            if isinstance(node, dict) and isinstance(p, str) and p not in node:
+                node[p] = {}  # a section the file leaves to its defaults, e.g. solver
             try:
                 node = node[p]
             except (KeyError, IndexError, TypeError) as exc:

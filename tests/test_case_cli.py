@@ -200,3 +200,28 @@ def test_unknown_tip_is_an_error_not_a_blank_result(tmp_path, capsys):
     assert main([str(case), "--out", str(tmp_path / "o"), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "output.tip" in err and "did you mean 'tip'" in err
+
+
+def test_solver_settings_from_the_case_reach_the_solver(tmp_path):
+    """solver.method/rtol in the case drive AMG-CG: a looser rtol takes fewer iterations and
+    still agrees with the direct solution to about that tolerance."""
+    common = ["mesh.size=5"]
+    direct = run(
+        CANTILEVER, tmp_path / "d", [*common, "solver.method=pardiso"], images=False, quiet=True
+    )
+    loose = run(
+        CANTILEVER,
+        tmp_path / "l",
+        [*common, "solver.method=amg", "solver.rtol=1e-5"],
+        images=False,
+        quiet=True,
+    )
+    tight = run(
+        CANTILEVER, tmp_path / "t", [*common, "solver.method=amg"], images=False, quiet=True
+    )
+    assert loose["solver"]["method"] == tight["solver"]["method"] == "amg"
+    assert loose["solver"]["cg_iterations"][0] < tight["solver"]["cg_iterations"][0]
+    d = direct["tip_displacement_magnitude_mm"]
+    # error in u is bounded by cond-dependent multiples of rtol; 1e-3 leaves ample margin
+    assert loose["tip_displacement_magnitude_mm"] == pytest.approx(d, rel=1e-3)
+    assert tight["tip_displacement_magnitude_mm"] == pytest.approx(d, rel=1e-8)
