@@ -47,7 +47,7 @@ def _grid(sol: Solution, scale: float):
         if sol.stresses[p.name].nodal is None:
             vm[p.cells.ravel()] = np.repeat(sol.stresses[p.name].cell_von_mises, p.cells.shape[1])
     grid.point_data["von Mises [MPa]"] = vm
-    grid.point_data["|u| [mm]"] = np.linalg.norm(disp, axis=1)
+    grid.point_data["displacement [mm]"] = np.linalg.norm(disp, axis=1)
     return grid
 
 
@@ -67,10 +67,25 @@ def render(sol: Solution, out_dir: Path, title: str, scale: float | None = None)
     pv.OFF_SCREEN = True
     scale = auto_scale(sol) if scale is None else scale
     grid = _grid(sol, scale)
+    undeformed = grid.copy()
+    undeformed.points = sol.model.points
+    # the undeformed shape as grey feature edges (lines stay lines), so the deflection reads
+    surface = undeformed.extract_surface(nonlinear_subdivision=0, algorithm="dataset_surface")
+    reference = surface.extract_feature_edges(
+        feature_angle=30.0, boundary_edges=True, non_manifold_edges=True, manifold_edges=False
+    )
+    peaks = {n: st.peak_von_mises for n, st in sol.stresses.items()}
+    worst = max(peaks, key=peaks.get)
+    umax = float(np.nanmax(np.linalg.norm(sol.displacement, axis=1)))
+    notes = {
+        "von Mises [MPa]": f"peak {peaks[worst]:.4g} MPa in part {worst!r}",
+        "displacement [mm]": f"max {umax:.4g} mm",
+    }
+    beams = undeformed.extract_cells_by_type(pv.CellType.LINE)
     paths = []
     for field, fname, cmap in (
         ("von Mises [MPa]", "von_mises.png", "jet"),
-        ("|u| [mm]", "displacement.png", "viridis"),
+        ("displacement [mm]", "displacement.png", "viridis"),
     ):
         pl = pv.Plotter(off_screen=True, window_size=(1400, 900))
         pl.set_background("white")
@@ -79,11 +94,19 @@ def render(sol: Solution, out_dir: Path, title: str, scale: float | None = None)
             scalars=field,
             cmap=cmap,
             show_edges=False,
-            line_width=4,
+            line_width=8,
+            render_lines_as_tubes=True,  # beams stay visible at any zoom
             scalar_bar_args={"title": field, "color": "black", "vertical": True},
         )
-        pl.add_mesh(grid.outline(), color="grey")
-        pl.add_text(f"{title}\n{field}, deformation x{scale:.3g}", font_size=12, color="black")
+        if reference.n_cells:
+            pl.add_mesh(reference, color="grey", line_width=1, opacity=0.6)
+        if beams.n_cells:
+            pl.add_mesh(beams, color="grey", line_width=2, opacity=0.6)
+        pl.add_text(
+            f"{title}\n{field}: {notes[field]}\ndeformation x{scale:.3g}",
+            font_size=12,
+            color="black",
+        )
         pl.view_isometric()
         pl.show_axes()
         path = out_dir / fname

@@ -130,7 +130,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"solver error: {exc}", file=sys.stderr)
         return EXIT_SOLVER
     print(summary_table(res))
-    print(f"\nwritten: {res['output_dir']}/ (results.json, model.vtu, report.md, images)")
+    files = ", ".join(sorted(p.name for p in Path(res["output_dir"]).iterdir()))
+    print(f"\nwritten: {res['output_dir']}/ ({files})")
     return 0
 
 
