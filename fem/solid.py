@@ -76,12 +76,16 @@ def stiffness(geo: Geometry, E: float, nu: float) -> np.ndarray:
     n, q, a, _ = geo.dN.shape
     g = geo.dN.reshape(n, q, 3 * a)  # column (a, i)
     gw = g * geo.dV[:, :, None]
-    # A[(a,i),(b,j)] = Σ_q dV ∂_i N_a ∂_j N_b
-    A = np.matmul(gw.transpose(0, 2, 1), g).reshape(n, a, 3, a, 3)
-    K = lam * A + mu * A.transpose(0, 1, 4, 3, 2)
-    trace = np.einsum("eakbk->eab", A)
-    K += mu * trace[:, :, None, :, None] * np.eye(3)[None, None, :, None, :]
-    return K.reshape(n, 3 * a, 3 * a)
+    # A[(a,i),(b,j)] = Σ_q dV ∂_i N_a ∂_j N_b; the three terms are added in place
+    # (no full-size temporaries: this kernel is most of the assembly time)
+    A = np.matmul(gw.transpose(0, 2, 1), g)
+    K = A * lam
+    A5, K5 = A.reshape(n, a, 3, a, 3), K.reshape(n, a, 3, a, 3)
+    K5 += mu * A5.transpose(0, 1, 4, 3, 2)
+    grad_dot = np.einsum("eakbk->eab", A5)  # ∫ ∇N_a·∇N_b
+    for i in range(3):  # δ_ij term, one diagonal block at a time
+        K5[:, :, i, :, i] += mu * grad_dot
+    return K
 
 
 def body_load(geo: Geometry, density: float, acceleration: np.ndarray) -> np.ndarray:
