@@ -18,6 +18,7 @@ peak memory < 8 GB; the beam model of a case < 1 s in process.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import platform
@@ -75,6 +76,7 @@ def beam_in_process(case: str, repeat: int = 5) -> float:
     for _ in range(repeat + 1):  # the first run warms up PARDISO and the imports
         t0 = time.perf_counter()
         c = load_case(ROOT / "cases" / f"{case}.yaml")
+        c = dataclasses.replace(c, structure=c.structure.model_copy(update={"fidelity": "beam"}))
         gen = generated_case(c)
         sol = analyse(build(gen.data, gen.mesh))
         build_results(case, sol, "tip")

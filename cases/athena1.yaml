@@ -24,6 +24,42 @@ pose:             # FEM configuration: instrument fully inserted (paper section 
   theta: 30       # deg; the nominal direction used to size l01, l03
   phi: 0          # deg; tip rotation q4 (does not move the structure)
   l_ins: 249      # mm; at the insertion limit (section 4: l_ins < 250)
+structure:        # the structural model (paper section 3); docs/athena-model.md, docs/case-file.md
+  fidelity: solid # TET10 solids from gmsh OpenCASCADE (the paper's kind of model); beam: Timoshenko, < 1 s
+  # Sections and materials by body role: ENGINEERING ASSUMPTIONS (the paper gives no drawing);
+  # nothing here was tuned to Table 1. Materials: materials/library.yaml.
+  bodies:
+    frame:        # rails and the five-bar's bridge: steel box, clamped at its joints (frame.support)
+      {section: {type: hollow_rectangle, width: 60, height: 40, wall: 4}, material: steel-s355}
+    carriage:     # lead-screw carriage blocks of q1, q2: solid aluminium 50 x 30
+      {section: {type: rectangle, width: 50, height: 30}, material: aluminium-6061-t6}
+    slider:       # the slider on the cross-slide (P1R): as the carriages
+      {section: {type: rectangle, width: 50, height: 30}, material: aluminium-6061-t6}
+    cross_slide:  # the beam between rails P2R, P3R that carries the slider: aluminium box 40 x 40 x 4
+      {section: {type: hollow_rectangle, width: 40, height: 40, wall: 4}, material: aluminium-6061-t6}
+    l1:           # carriage-to-apex links: machined aluminium box 30 x 20 x 3 for ~370 mm spans
+      {section: {type: hollow_rectangle, width: 30, height: 20, wall: 3}, material: aluminium-6061-t6}
+    l3:           # carriage-to-slider links: the same part as l1
+      {section: {type: hollow_rectangle, width: 30, height: 20, wall: 3}, material: aluminium-6061-t6}
+    l4:           # apex-to-P link carrying the instrument holder: heavier box 40 x 30 x 4
+      {section: {type: hollow_rectangle, width: 40, height: 30, wall: 4}, material: aluminium-6061-t6}
+    cylinder:     # q3 piston housing: aluminium tube 40 x 4
+      {section: {type: tube, outer_diameter: 40, wall: 4}, material: aluminium-6061-t6}
+    rod:          # q3 push rod: stainless bar d 16
+      {section: {type: circle, diameter: 16}, material: stainless-304}
+    holder:       # q4 drive housing at P: aluminium tube 30 x 4
+      {section: {type: tube, outer_diameter: 30, wall: 4}, material: aluminium-6061-t6}
+    instrument:   # laparoscopic instrument shaft: stainless tube 10 x 1 (a common 10 mm instrument)
+      {section: {type: tube, outer_diameter: 10, wall: 1}, material: stainless-304}
+    rcm_base:     # five-bar base arc: solid aluminium bar 12 (along the arc normal) x 30 (radial)
+      {section: {type: rectangle, width: 12, height: 30}, material: aluminium-6061-t6}
+    rcm_arm:      # five-bar arms: solid aluminium bar 10 x 20 (RCM five-bars of 100 mm radius)
+      {section: {type: rectangle, width: 10, height: 20}, material: aluminium-6061-t6}
+  joints: {}      # bearing / drive stiffness per joint, e.g. {q3: {stiffness: {ux: 2.0e4}}}; default rigid (as the paper)
+  frame: {support: joints}   # every frame joint clamped: the paper's fixed frame (section 3)
+  load: {tip_force: 30, gravity: [0, 0, -9810]}   # paper section 3: 30 N along the instrument, 1 g (Z up: assumption)
+  mesh: {element_length: 30, joints: lugs}         # beam fidelity: element length, mm; joints at the solid's lugs
+  solid: {size: 14}  # largest TET10 edge, mm: ~330k DOFs a robot; bores, bosses: docs/case-file.md
 workspace:
   grid: {x: [0, 300], y: [-500, 500], z: [-350, 0], step: 2}   # paper section 4: 13,314,576 points
   # Required surgical volume: the paper's (ref. 22, measured at UMF "Iuliu Hatieganu") is not

@@ -75,15 +75,22 @@ def classify_peak(values: list[float]) -> str:
     return "unclear"
 
 
-def study(case: Path, param: str, values: list[float], quiet: bool = False) -> dict[str, Any]:
-    """Run ``case`` once per value of ``param`` and return the study's results."""
+def study(
+    case: Path,
+    param: str,
+    values: list[float],
+    quiet: bool = False,
+    overrides: list[str] | None = None,
+) -> dict[str, Any]:
+    """Run ``case`` once per value of ``param`` (and the ``--set`` ``overrides``); results."""
     from fem.run import run
 
     levels = []
     with tempfile.TemporaryDirectory() as tmp:
         for i, v in enumerate(values):
             t0 = time.perf_counter()
-            res = run(case, Path(tmp) / f"level{i}", [f"{param}={v}"], images=False, quiet=True)
+            sets = [*(overrides or []), f"{param}={v}"]
+            res = run(case, Path(tmp) / f"level{i}", sets, images=False, quiet=True)
             k = res.get("stiffness_force_only_N_per_mm") or res["stiffness_N_per_mm"]
             vol = sum(res["mass_by_part_kg"].values())  # size only needs a relative measure
             levels.append(
@@ -95,6 +102,11 @@ def study(case: Path, param: str, values: list[float], quiet: bool = False) -> d
                     "tip_displacement_mm": res["tip_displacement_magnitude_mm"],
                     "von_mises_peak_by_part_MPa": res["von_mises_peak_by_part_MPa"],
                     "wall_s": time.perf_counter() - t0,
+                    **(
+                        {"model_fingerprint": res["model_fingerprint"]}
+                        if "model_fingerprint" in res
+                        else {}
+                    ),
                     "_size": (vol / res["elements"]) ** (1 / 3),
                 }
             )
@@ -108,7 +120,12 @@ def study(case: Path, param: str, values: list[float], quiet: bool = False) -> d
     h = h / h[-1]  # relative element size, finest = 1
     for lv, hh in zip(levels, h, strict=True):
         lv["relative_size"] = float(hh)
-    out: dict[str, Any] = {"case": str(case), "parameter": param, "levels": levels}
+    out: dict[str, Any] = {
+        "case": str(case),
+        "parameter": param,
+        "overrides": list(overrides or []),
+        "levels": levels,
+    }
     K = np.array([lv["K_N_per_mm"] for lv in levels])
     try:
         rich = richardson(h[-3:], K[-3:])
@@ -163,11 +180,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--param", required=True, help="dotted path of the mesh size, as for --set")
     ap.add_argument("--values", type=float, nargs="+", required=True, help="coarse to fine")
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="as for fem.run"
+    )
     args = ap.parse_args(argv)
     try:
         if len(args.values) < 3:
             raise InputError("give three or more --values (coarse to fine) for Richardson")
-        res = study(args.case, args.param, args.values)
+        res = study(args.case, args.param, args.values, overrides=args.set)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -240,6 +240,8 @@ class SolidLayout:
         sections: ``{body: Section}``.
         tip_face: (point, normal) of the instrument's tip face.
         mounts: ``{frame body: [(point, normal)]}`` end faces that are not joints.
+        vertices: ``{body: (k,)}`` index in ``centre_lines[body]`` of each vertex of the
+            topology's polyline (guides gain vertices where they run through blocks).
         notes: where the layout had to compromise (for the report).
     """
 
@@ -251,6 +253,7 @@ class SolidLayout:
     sections: dict[str, Section]
     tip_face: tuple[FloatArray, FloatArray]
     mounts: dict[str, tuple[tuple[FloatArray, FloatArray], ...]]
+    vertices: dict[str, tuple[int, ...]] = field(default_factory=dict)
     notes: tuple[str, ...] = field(default=())
 
 
@@ -568,7 +571,11 @@ def layout_solids(topo: Topology, spec: StructureSpec, par: SolidParams = DEFAUL
             off = np.stack([mv[i] for i in idx])
             P = P + np.column_stack([np.interp(s, s[idx], off[:, k]) for k in range(3)])
         centre_lines[bn] = P
-    # guides run through their blocks: extend a guide that ends at its block's point
+    # guides run straight through their blocks: extend a guide that ends at its block's
+    # point, and where the guide goes on beyond the block along another direction (the
+    # piston rod towards its offset pivot at A) add a vertex at the block's end, so that
+    # the guide's surface inside the block is the ideal profile the coupling selects
+    vertices = {bn: np.arange(len(b.points)) for bn, b in bodies.items()}
     for sl in sleeves.values():
         P = centre_lines[sl.guide]
         x = sl.frame[0]
@@ -577,7 +584,26 @@ def layout_solids(topo: Topology, spec: StructureSpec, par: SolidParams = DEFAUL
                 out = _unit(P[end] - P[1 if end == 0 else -2])  # away from the body
                 ext = sl.point + 0.5 * sl.length * x * np.sign(out @ x)
                 P = np.vstack([ext, P]) if end == 0 else np.vstack([P, ext])
-        centre_lines[sl.guide] = P
+                if end == 0:
+                    vertices[sl.guide] = vertices[sl.guide] + 1
+        i = int(np.argmin(np.linalg.norm(P - sl.point, axis=1)))
+        pts = list(P)
+        for k in (i + 1, i - 1):  # after first: inserting at i + 1 keeps i valid
+            if not 0 <= k < len(P):
+                continue
+            seg = P[k] - P[i]
+            if _parallel(_unit(seg), x) or _parallel(_unit(seg), -x):
+                continue
+            if abs(seg @ x) <= 0.5 * sl.length:
+                raise ValueError(
+                    f"{sl.joint}: {sl.guide} leaves its block's axis within the block "
+                    f"({abs(seg @ x):.1f} mm < half the block length {0.5 * sl.length:.1f})"
+                )
+            q = max(i, k)
+            pts.insert(q, sl.point + 0.5 * sl.length * np.sign(seg @ x) * x)
+            v = vertices[sl.guide]
+            vertices[sl.guide] = np.where(v >= q, v + 1, v)
+        centre_lines[sl.guide] = np.array(pts)
 
     # -- element sizes, tip face, frame mounts
     sizes = {}
@@ -586,7 +612,7 @@ def layout_solids(topo: Topology, spec: StructureSpec, par: SolidParams = DEFAUL
         f = par.frame_size_factor if b.role == "frame" else 1.0
         # hollow: a few walls per element; solid: at least ~1.5 elements across
         h = par.wall_size_factor * s.wall if s.wall else 0.75 * min(s.width, s.height)
-        sizes[bn] = f * min(par.size, h)
+        sizes[bn] = par.size_factor * f * min(par.size, h)
     inst = centre_lines["instrument"]
     tip_face = (inst[0], _unit(inst[0] - inst[1]))
     joint_pts = {bn: [j.point for j in topo.joints if bn in (j.body_a, j.body_b)] for bn in bodies}
@@ -609,6 +635,7 @@ def layout_solids(topo: Topology, spec: StructureSpec, par: SolidParams = DEFAUL
         secs,
         tip_face,
         mounts,
+        {bn: tuple(int(i) for i in v) for bn, v in vertices.items()},
         tuple(notes),
     )
 
@@ -617,18 +644,49 @@ def layout_solids(topo: Topology, spec: StructureSpec, par: SolidParams = DEFAUL
 # OpenCASCADE solids
 
 
-def _affine(F: FloatArray, origin: FloatArray) -> list[float]:
-    """gmsh's 3x4 row-major affine map sending local (x, y, z) to ``origin + Fᵀ (x, y, z)``."""
-    M = np.column_stack([F.T, origin])
-    return [float(v) for v in M.ravel()]
+def _rotation(F: FloatArray) -> tuple[FloatArray, float]:
+    """Axis and angle of the rotation sending the global axes to the rows of ``F``.
+
+    ``F`` is orthonormal and right-handed (:func:`_frame`); through the quaternion
+    (Shepperd's method), which is well conditioned at every angle, 180° included.
+    """
+    R = np.asarray(F, float).T  # local -> global
+    tr = float(np.trace(R))
+    if tr > 0.0:
+        w = 0.5 * math.sqrt(1.0 + tr)
+        v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (4 * w)
+    else:
+        i = int(np.argmax(np.diag(R)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        q = 0.5 * math.sqrt(max(1.0 + R[i, i] - R[j, j] - R[k, k], 0.0))
+        v = np.zeros(3)
+        v[i] = q
+        v[j] = (R[j, i] + R[i, j]) / (4 * q)
+        v[k] = (R[k, i] + R[i, k]) / (4 * q)
+        w = (R[k, j] - R[j, k]) / (4 * q)
+    n = float(np.linalg.norm(v))
+    if n < 1e-15:
+        return np.array([0.0, 0.0, 1.0]), 0.0
+    return v / n, 2.0 * math.atan2(n, w)
 
 
 def _box(F: FloatArray, origin: FloatArray, L: float, W: float, H: float) -> tuple[int, int]:
+    """Box ``[0, L] x [-W/2, W/2] x [-H/2, H/2]`` in the frame ``F`` (rows) at ``origin``.
+
+    Placed by a rigid rotation + translation, not ``occ.affineTransform``: OCC applies a
+    general affine map by converting the solid to B-splines, so the box's
+    planes came out as B-spline surfaces; their booleans with the cylinders of bosses and
+    bores are then approximate and left sub-millimetre sliver faces that gmsh could not
+    mesh coarse ("invalid boundary mesh").  A rotation keeps planes planes.
+    """
     import gmsh
 
     occ = gmsh.model.occ
     t = occ.addBox(0.0, -W / 2, -H / 2, L, W, H)
-    occ.affineTransform([(3, t)], _affine(F, origin))
+    axis, angle = _rotation(F)
+    if angle != 0.0:
+        occ.rotate([(3, t)], 0.0, 0.0, 0.0, *map(float, axis), angle)
+    occ.translate([(3, t)], *map(float, origin))
     return (3, t)
 
 
@@ -694,31 +752,163 @@ def _sweep(P: FloatArray, orientation: FloatArray, s: Section, core: bool):
     return parts
 
 
+# A hollow body's core stops this far (per section size) beyond a boss or block in it.
+PLUG_MARGIN = 0.05
+
+
+def _boss_half_extent(bo: Boss, u: FloatArray) -> float:
+    """Half the boss cylinder's extent along unit direction ``u``, mm."""
+    c = abs(float(u @ bo.axis))
+    return 0.5 * bo.width * c + bo.radius * math.sqrt(max(1.0 - c * c, 0.0))
+
+
+def _boss_solid(bo: Boss, r: float) -> tuple[int, int]:
+    """The boss's cylinder of radius ``r`` (its outer radius, or its bore's)."""
+    return _cyl(bo.centre - 0.5 * bo.width * bo.axis, bo.width * bo.axis, r)
+
+
+def _sleeve_solid(sl: Sleeve, dims: tuple[float, float]) -> tuple[int, int]:
+    """The block's prism of profile ``dims`` (its outer profile, or its hole's)."""
+    p0 = sl.point - 0.5 * sl.length * sl.frame[0]
+    if sl.shape == "circle":
+        return _cyl(p0, sl.length * sl.frame[0], dims[0] / 2)
+    return _box(sl.frame, p0, sl.length, *dims)
+
+
+def _plugs(
+    P: FloatArray, orientation: FloatArray, s: Section, bosses, sleeves, core
+) -> list[tuple[int, int]]:
+    """Slabs across the hollow core ``core`` wherever a boss or block of the body meets it.
+
+    The core is cut back by them, so it ends in a plane normal to the centre line a margin
+    (:data:`PLUG_MARGIN` x the section size) beyond the boss's or block's extent along the
+    line: the end of a hollow link is a solid plug, and no surface of a boss or block faces
+    the cavity.  Without the plugs the cavity ended on the boss's cylinder (a 50° wedge
+    between two curved faces on the piston's tube, whose coarse surface meshes crossed: "PLC
+    error"), and a boss or block that reaches a fraction of a millimetre into the cavity
+    (the stacked boss of l4 at A: 0.25 mm; the holder's two bosses) left sub-millimetre
+    slivers and closed micro-voids there.
+    """
+    from functools import partial
+
+    import gmsh
+
+    occ = gmsh.model.occ
+    d = np.diff(P, axis=0)
+    L = np.linalg.norm(d, axis=1)
+    big = s.size  # the slab (2 big wide) spans the core's whole section
+    m = PLUG_MARGIN * s.size
+    envelopes = [
+        (bo.centre, partial(_boss_half_extent, bo), _boss_solid(bo, bo.radius)) for bo in bosses
+    ]
+    envelopes += [(sl.point, sl.half_extent, _sleeve_solid(sl, sl.outer)) for sl in sleeves]
+    slabs = []
+    for c, half_extent, solid in envelopes:
+        hit, _ = occ.intersect(occ.copy(core), [solid])  # removes both copies
+        vol = sum(occ.getMass(dd, t) for dd, t in hit if dd == 3)
+        occ.remove(hit, recursive=True)
+        if vol <= 0.0:
+            continue  # the boss or block lies beside the core
+        for i in range(L.size):
+            F = _frame(d[i], orientation)
+            t = float((c - P[i]) @ F[0])
+            e = half_extent(F[0]) + m
+            # only the segments the envelope reaches
+            if np.linalg.norm(c - (P[i] + np.clip(t, 0.0, L[i]) * F[0])) <= e + s.size:
+                slabs.append(_box(F, P[i] + (t - e) * F[0], 2 * e, 2 * big, 2 * big))
+    return slabs
+
+
+# A boss whose cylinder is within this fraction of its radius of being tangent to another
+# boss's end plane is narrowed (or, round a large bore, widened) to clear it by that much.
+TANGENT_TOL = 0.05
+
+
+def _untangent(bosses: tuple[Boss, ...]) -> list[Boss]:
+    """The bosses, each one's radius changed where its cylinder would touch another's end plane.
+
+    A cylinder tangent to a plane it meets (the holder's collar for q4, radius 18.75, along
+    the tube and the pin boss at its end, half-width 18.75) meets it in a line: OCC returns
+    the boolean, but the faces come out pinched to a point there and gmsh meshed them with
+    0.1 mm elements that curved inverted (and failed "periodic surface" at coarse sizes).
+    Narrowed (the collar: 18.75 → 17.8 mm, inside the pin boss's end planes) rather than
+    widened, which left sliver faces where the collar stuck out past them.  Only the outer
+    radius changes: bores, widths and so the coupled surfaces do not.
+    """
+    out = []
+    for a in bosses:
+        r = a.radius
+        for bo in bosses:
+            if bo is a or abs(float(a.axis @ bo.axis)) > AXIS_TOL:
+                continue  # end planes of a boss normal to the other's axis only
+            reach = math.hypot(a.radius, 0.5 * a.width) + math.hypot(bo.radius, 0.5 * bo.width)
+            if np.linalg.norm(bo.centre - a.centre) > reach:
+                continue  # too far apart to touch
+            off = float(bo.axis @ (bo.centre - a.centre))
+            for dist in (abs(off - 0.5 * bo.width), abs(off + 0.5 * bo.width)):
+                m = TANGENT_TOL * a.radius
+                if abs(dist - r) < m:  # inside the plane's edge if the bore leaves room
+                    r = dist - m if dist - m > a.bore + m else dist + m
+        out.append(a if r == a.radius else replace(a, radius=r))
+    return out
+
+
 def _build_body(b: Body, lay: SolidLayout) -> list[tuple[int, int]]:
-    """The OCC volume(s) of one body: sweep − core, + bosses and sleeves, − bores and holes."""
+    """The OCC volume(s) of one body: sweep − core, + bosses and sleeves, − bores and holes.
+
+    The core of a hollow body is cut back where a boss or block meets it (:func:`_plugs`);
+    bosses are kept off tangency with each other's end planes (:func:`_untangent`).
+    """
     s = lay.sections[b.name]
     P = lay.centre_lines[b.name]
+    bosses, sleeves = _untangent(lay.bosses[b.name]), lay.sleeves[b.name]
     body = _fuse(_sweep(P, b.orientation, s, core=False))
-    body = _cut(body, _fuse(_sweep(P, b.orientation, s, core=True)))
-    adds, cuts = [], []
-    for bo in lay.bosses[b.name]:
-        p0 = bo.centre - 0.5 * bo.width * bo.axis
-        adds.append(_cyl(p0, bo.width * bo.axis, bo.radius))
-        cuts.append(_cyl(p0, bo.width * bo.axis, bo.bore))
-    for sl in lay.sleeves[b.name]:
-        p0 = sl.point - 0.5 * sl.length * sl.frame[0]
-        if sl.shape == "circle":
-            adds.append(_cyl(p0, sl.length * sl.frame[0], sl.outer[0] / 2))
-            cuts.append(_cyl(p0, sl.length * sl.frame[0], sl.hole[0] / 2))
-        else:
-            adds.append(_box(sl.frame, p0, sl.length, *sl.outer))
-            cuts.append(_box(sl.frame, p0, sl.length, *sl.hole))
+    core = _fuse(_sweep(P, b.orientation, s, core=True))
+    if core:
+        core = _cut(core, _plugs(P, b.orientation, s, bosses, sleeves, core))
+    body = _cut(body, core)
+    adds = [_boss_solid(bo, bo.radius) for bo in bosses]
+    adds += [_sleeve_solid(sl, sl.outer) for sl in sleeves]
+    cuts = [_boss_solid(bo, bo.bore) for bo in bosses]
+    cuts += [_sleeve_solid(sl, sl.hole) for sl in sleeves]
     body = _fuse(body + adds)
     return _cut(body, cuts)
 
 
-def build_occ(topo: Topology, lay: SolidLayout) -> dict[str, int]:
-    """Build every body in the current gmsh model; ``{body: volume tag}`` (synchronised).
+def _split_at_guides(v: int, sleeves: list[Sleeve]) -> list[int]:
+    """Cut the guide volume ``v`` at both end planes of every block that runs on it.
+
+    The guide's faces then have edges exactly where each block starts and ends, so the
+    coupled guide surface (the part of the guide inside the block) is a set of whole mesh
+    facets.  The pieces are fragments of one another (conforming: shared internal faces,
+    shared nodes), so the body stays one continuum.  Returns the body's volume tags.
+    """
+    import gmsh
+
+    occ = gmsh.model.occ
+    tools = []
+    for sl in sleeves:
+        # a box over the block's span, a little wider than the guide's profile: it cuts
+        # the guide only (no joint of the guide lies inside a block, layout_solids checks)
+        W, H = (1.5 * sl.hole[0], 1.5 * sl.hole[1])
+        p0 = sl.point - 0.5 * sl.length * sl.frame[0]
+        if sl.shape == "circle":
+            tools.append(_cyl(p0, sl.length * sl.frame[0], W / 2))
+        else:
+            tools.append(_box(sl.frame, p0, sl.length, W, H))
+    if not tools:
+        return [v]
+    out, out_map = occ.fragment([(3, v)], tools)
+    mine = {t for d, t in out_map[0] if d == 3}
+    occ.remove([(d, t) for d, t in out if d == 3 and t not in mine], recursive=True)
+    return sorted(mine)
+
+
+def build_occ(topo: Topology, lay: SolidLayout) -> dict[str, list[int]]:
+    """Build every body in the current gmsh model; ``{body: volume tags}`` (synchronised).
+
+    A body is one volume, or several conforming pieces of one continuum where a guide is
+    cut at the ends of the blocks that run on it (:func:`_split_at_guides`).
 
     Raises:
         ValueError: a body came out as several disconnected volumes (a boss not touching
@@ -727,6 +917,10 @@ def build_occ(topo: Topology, lay: SolidLayout) -> dict[str, int]:
     import gmsh
 
     occ = gmsh.model.occ
+    guided: dict[str, list[Sleeve]] = {}
+    for sls in lay.sleeves.values():
+        for sl in sls:
+            guided.setdefault(sl.guide, []).append(sl)
     vols = {}
     for b in topo.bodies:  # one pass per body (~20); OCC does the work inside
         out = [t for d, t in _build_body(b, lay) if d == 3]
@@ -740,7 +934,7 @@ def build_occ(topo: Topology, lay: SolidLayout) -> dict[str, int]:
                 f"({', '.join(f'{m:.0f}' for m in mass)} mm³), expected one"
             )
         occ.remove([(3, t) for t, k in zip(out, keep, strict=True) if not k], recursive=True)
-        vols[b.name] = out[int(np.argmax(mass))]
+        vols[b.name] = _split_at_guides(out[int(np.argmax(mass))], guided.get(b.name, []))
     gmsh.model.occ.synchronize()
     return vols
 
@@ -756,7 +950,7 @@ def occ_volumes(
     lay = layout_solids(topo, spec, par)
     with session("athena-solid-volumes"):
         vols = build_occ(topo, lay)
-        return {bn: float(gmsh.model.occ.getMass(3, v)) for bn, v in vols.items()}
+        return {bn: sum(gmsh.model.occ.getMass(3, t) for t in v) for bn, v in vols.items()}
 
 
 def overlaps(
@@ -773,14 +967,18 @@ def overlaps(
         vols = build_occ(topo, lay)
         occ = gmsh.model.occ
         names = list(vols)
-        boxes = {n: np.array(occ.getBoundingBox(3, vols[n])) for n in names}
-        mass = {n: occ.getMass(3, vols[n]) for n in names}
+        boxes = {}
+        for n in names:
+            bb = np.array([occ.getBoundingBox(3, t) for t in vols[n]])
+            boxes[n] = np.concatenate([bb[:, :3].min(axis=0), bb[:, 3:].max(axis=0)])
+        mass = {n: sum(occ.getMass(3, t) for t in vols[n]) for n in names}
         for i, a in enumerate(names):
             for bn in names[i + 1 :]:
                 ba, bb = boxes[a], boxes[bn]
                 if np.any(ba[3:] < bb[:3]) or np.any(bb[3:] < ba[:3]):
                     continue
-                ca, cb = occ.copy([(3, vols[a])]), occ.copy([(3, vols[bn])])
+                ca = occ.copy([(3, t) for t in vols[a]])
+                cb = occ.copy([(3, t) for t in vols[bn]])
                 res, _ = occ.intersect(ca, cb)
                 v = sum(occ.getMass(d, t) for d, t in res if d == 3)
                 occ.remove(res, recursive=True)
@@ -866,8 +1064,143 @@ def solid_case(
     return data, mesh
 
 
+# Curved faces (bores, bosses, tubes, the rod) get this many elements per 2π (gmsh's
+# Mesh.MeshSizeFromCurvature) at the default mesh, the target divided by the mesh scale
+# on finer levels: the chordal volume error of quadratic triangles falls like (h/r)⁴, and
+# the 16 mm rod meshed at its 12 mm body size came out 0.5 % short of its OCC volume (8
+# per 2π: 3e-4).
+CURVATURE_ELEMENTS = 8.0
+# ... and never fewer, at coarse levels either: with ~5 per 2π the chords of a tube's
+# outer surface cut through its inner one (tube walls of r/5: piston, holder, instrument)
+# and small bores get overlapping facets; with 6 the elastic curving of TET10 spanning 60°
+# of a boss's rim left elements inverted that gmsh's optimiser could not untangle (ATHENA-1
+# at 2 x the default size: rcm_base, holder).  So a coarse level coarsens the bodies, not
+# the resolution of their curved faces.
+CURVATURE_ELEMENTS_MIN = 8.0
+# Surface algorithms tried in turn on a face gmsh fails to mesh (or on every face of a body
+# whose volume fails): Frontal-Delaunay (gmsh's default), MeshAdapt, Delaunay.  Faces
+# where booleans meet at grazing angles (the holder's two bosses) mesh with some but not
+# all of them, and which one fails depends on the order the faces are meshed in.
+SURFACE_ALGORITHMS = (6, 1, 5)
+# gmsh errors that are not failures: the high-order optimiser could not lift a quality
+# measure to its target (gmsh then keeps the mesh it started from; validity is checked).
+_BENIGN = ("Failed to reach critical value", "Optimization failed")
+
+
+def _curvature_elements(par: SolidParams) -> float:
+    """Elements per 2π on curved faces at the mesh level of ``par`` (scale 1: default)."""
+    scale = par.size_factor
+    return max(CURVATURE_ELEMENTS / scale, CURVATURE_ELEMENTS_MIN)
+
+
+def _logged(run) -> list[str]:
+    """Run ``run()`` with gmsh's errors reported, not thrown; the error lines (not benign).
+
+    gmsh's high-order optimiser raises its error inside an OpenMP region, where the C++
+    exception cannot unwind: with the default ``General.AbortOnError`` (2, throw) the
+    process died of ``std::terminate`` (SIGABRT, "Failed to reach critical value in pass 1
+    for measure(s): ScaledJac", seen on ATHENA-1 at 1.41 x the default size).  With 1
+    gmsh logs and goes on (abandoning the current mesh stage), so the caller checks the
+    mesh itself: which entities got elements, and whether any element is inverted.
+    """
+    import gmsh
+
+    gmsh.logger.start()
+    gmsh.option.setNumber("General.AbortOnError", 1)
+    try:
+        run()
+        log = gmsh.logger.get()
+    finally:
+        gmsh.option.setNumber("General.AbortOnError", 2)
+        gmsh.logger.stop()
+    return [m for m in log if m.startswith("Error") and not any(b in m for b in _BENIGN)]
+
+
+def _meshed(dim: int, tag: int) -> bool:
+    import gmsh
+
+    return len(gmsh.model.mesh.getElements(dim, tag)[0]) > 0
+
+
+def _inverted(tag: int) -> int:
+    """Number of elements of volume ``tag`` whose Jacobian determinant is not positive."""
+    import gmsh
+
+    _, etags, _ = gmsh.model.mesh.getElements(3, tag)
+    if not len(etags):
+        return 0
+    q = gmsh.model.mesh.getElementQualities(etags[0], "minDetJac")
+    return int(np.count_nonzero(np.asarray(q) <= 0.0))
+
+
+def _generate(vols: dict[str, list[int]]) -> None:
+    """Surface then volume mesh of every body, retrying what fails (see ``SURFACE_ALGORITHMS``).
+
+    A face that fails gets the next surface algorithm; a body whose volume fails gets the
+    next one on all its faces and is re-meshed.  Elements left inverted by the elastic
+    high-order curving are untangled by gmsh's high-order optimiser on their volume.
+
+    Raises:
+        RuntimeError: a face or body still fails with the last algorithm, or stays inverted.
+    """
+    import re
+
+    import gmsh
+
+    mesh = gmsh.model.mesh
+    faces_of = {
+        bn: sorted({t for _, t in gmsh.model.getBoundary([(3, t) for t in v], oriented=False)})
+        for bn, v in vols.items()
+    }
+    owner = {f: bn for bn, fs in faces_of.items() for f in fs}
+    level = dict.fromkeys(owner, 0)  # index into SURFACE_ALGORITHMS, per face
+    errors: list[str] = []
+
+    def bump(faces, why: str) -> None:
+        for f in faces:
+            level[f] += 1
+            if level[f] >= len(SURFACE_ALGORITHMS):
+                raise RuntimeError(
+                    f"gmsh could not mesh body {owner[f]!r} (surface {f}) with any surface "
+                    f"algorithm {SURFACE_ALGORITHMS}: {why}"
+                )
+            mesh.setAlgorithm(2, f, SURFACE_ALGORITHMS[level[f]])
+
+    for _ in range(3 * len(vols)):  # each pass fixes at least one face or body
+        while True:  # surfaces
+            errors = _logged(lambda: mesh.generate(2))
+            empty = [f for f in owner if not _meshed(2, f)]
+            if not empty:
+                break
+            named = {int(t) for e in errors for t in re.findall(r"surface (\d+)", e)}
+            bump([f for f in empty if f in named] or empty, "; ".join(errors))
+        errors = _logged(lambda: mesh.generate(3))
+        failed = [bn for bn, v in vols.items() if not all(_meshed(3, t) for t in v)]
+        if not failed:
+            break
+        for bn in failed:
+            bump(faces_of[bn], "; ".join(errors))
+        mesh.clear()
+    else:
+        raise RuntimeError(f"gmsh could not mesh the bodies: {'; '.join(errors)}")
+    for bn, v in vols.items():
+        bad = [t for t in v if _inverted(t)]
+        if bad:
+            _logged(lambda bad=bad: mesh.optimize("HighOrder", dimTags=[(3, t) for t in bad]))
+            n = sum(_inverted(t) for t in bad)
+            if n:
+                raise RuntimeError(f"{n} TET10 of body {bn!r} stay inverted after optimisation")
+
+
 def mesh_solids(topo: Topology, lay: SolidLayout, par: SolidParams = DEFAULTS) -> MeshData:
-    """TET10 mesh of every body (one cell set each), one meshing thread (deterministic)."""
+    """TET10 mesh of every body (one cell set each), one meshing thread (deterministic).
+
+    Element size: ``lay.sizes[body]`` on every point of the body, and at most
+    2π r / :func:`_curvature_elements` on a face of curvature radius r.
+
+    Raises:
+        RuntimeError: gmsh could not mesh a body (:func:`_generate`).
+    """
     import gmsh
 
     from fem.mesh.gmsh import mesh_from_gmsh_model, session
@@ -875,17 +1208,19 @@ def mesh_solids(topo: Topology, lay: SolidLayout, par: SolidParams = DEFAULTS) -
     with session("athena-solid", threads=1):
         vols = build_occ(topo, lay)
         for bn, v in vols.items():
-            pts = gmsh.model.getBoundary([(3, v)], combined=False, oriented=False, recursive=True)
+            dt = [(3, t) for t in v]
+            pts = gmsh.model.getBoundary(dt, combined=False, oriented=False, recursive=True)
             gmsh.model.mesh.setSize(pts, lay.sizes[bn])
-            gmsh.model.setPhysicalName(3, gmsh.model.addPhysicalGroup(3, [v]), bn)
+            gmsh.model.setPhysicalName(3, gmsh.model.addPhysicalGroup(3, v), bn)
         opt = gmsh.option.setNumber
-        opt("Mesh.MeshSizeMax", par.size * par.frame_size_factor)
-        opt("Mesh.MeshSizeFromCurvature", 0)
+        opt("Mesh.MeshSizeMax", max(lay.sizes.values()))
+        opt("Mesh.MeshSizeFromCurvature", _curvature_elements(par))
         opt("Mesh.ElementOrder", 2)
         opt("Mesh.SecondOrderLinear", 0)  # mid-edge nodes on the CAD surface (curved bores)
-        # curving coarse TET10 onto small bores can invert a few; untangle them
-        opt("Mesh.HighOrderOptimize", 2)
-        gmsh.model.mesh.generate(3)
+        # curving coarse TET10 onto small bores can invert a few: the elastic analogy
+        # (3) first, gmsh's optimiser only where that leaves inverted elements (_generate)
+        opt("Mesh.HighOrderOptimize", 3)
+        _generate(vols)
         return mesh_from_gmsh_model()
 
 

@@ -11,6 +11,9 @@ with the paper's Table 1 as the reference every report shows beside our numbers.
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import json
 import math
 from pathlib import Path
 from typing import Any
@@ -66,6 +69,81 @@ def _joint_table(topo: Topology) -> dict[str, dict[str, Any]]:
     }
 
 
+def model_fingerprint(case: AthenaCase) -> str:
+    """sha256 of everything the structural model depends on (not the case's name or path).
+
+    Kinematic parameters, pose and the structure section, with the solid section's
+    ``convergence_study`` (a pointer to results, not an input) left out.
+    """
+
+    def plain(v: Any) -> Any:
+        if isinstance(v, float):
+            return float(f"{v:.12g}")  # degrees → radians → degrees must not change it
+        if isinstance(v, dict):
+            return {k: plain(x) for k, x in v.items()}
+        if isinstance(v, list | tuple):
+            return [plain(x) for x in v]
+        return v
+
+    structure = case.structure.model_dump(mode="json")
+    structure["solid"].pop("convergence_study", None)
+    structure.pop("solver", None)  # how it is solved, not what
+    doc = {
+        "architecture": case.architecture,
+        "params": dataclasses.asdict(case.params),
+        "pose": dataclasses.asdict(case.pose),
+        "structure": structure,
+    }
+    text = json.dumps(plain(doc), sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def mesh_convergence(case: AthenaCase, fingerprint: str) -> dict[str, Any] | None:
+    """The case's mesh-convergence study (``structure.solid.convergence_study``), if any.
+
+    Raises:
+        InputError: the study file named by the case does not exist or is not a study.
+    """
+    ref = case.structure.solid.convergence_study
+    if case.structure.fidelity != "solid" or ref is None:
+        return None
+    path = (case.path.parent / ref).resolve()
+    where = f"{case.path} (structure.solid.convergence_study)"
+    try:
+        study = json.loads(path.read_text())
+        levels = study["levels"]
+    except (OSError, ValueError, KeyError) as exc:
+        raise InputError(
+            f"the mesh-convergence study {ref} cannot be read ({exc.__class__.__name__})",
+            where,
+            f"run python -m fem.convergence {case.path.name} --param structure.solid."
+            "size_factor --values 2 1.41 1 --out <folder>, or remove the key",
+        ) from None
+    mine = [i for i, lv in enumerate(levels) if lv.get("model_fingerprint") == fingerprint]
+    out: dict[str, Any] = {
+        "study": ref,
+        "parameter": study.get("parameter"),
+        "levels": [
+            {k: lv.get(k) for k in ("value", "dofs", "K_N_per_mm", "relative_size")}
+            for lv in levels
+        ],
+        "applies": bool(mine),
+    }
+    if not mine:
+        out["reason"] = "no level of the study is this model (fingerprints differ)"
+        return out
+    out["this_level"] = mine[0]
+    rich = study.get("richardson", {})
+    if "limit" in rich:
+        out["K_extrapolated_N_per_mm"] = rich["limit"]
+        out["observed_order"] = rich["order"]
+        out["discretisation_error"] = rich["error_by_level"][mine[0]]
+    else:
+        out["richardson"] = rich.get("error", "no estimate")
+    out["von_mises_peak_behaviour"] = study.get("von_mises_peak_behaviour", {})
+    return out
+
+
 def generated_case(case: AthenaCase) -> GeneratedCase:
     """The generic case of a validated robot case (its ``structure`` section decides how)."""
     spec = case.structure
@@ -76,6 +154,7 @@ def generated_case(case: AthenaCase) -> GeneratedCase:
         data, mesh = solid_case_of(topo, spec, name=case.name, params=spec.solid)
     else:
         data, mesh = beam_case_of(topo, spec, name=case.name)
+    data["solver"] = spec.solver.model_dump()
     label = LABEL[case.architecture]
     data["description"] = (
         f"{label} structural model at psi {math.degrees(case.pose.psi):g}°, theta "
@@ -109,13 +188,27 @@ def generated_case(case: AthenaCase) -> GeneratedCase:
         },
         "assumptions": ASSUMPTIONS,
         "analysis_note": LINEAR_NOTE,
+        "model_fingerprint": model_fingerprint(case),
     }
+    conv = mesh_convergence(case, results["model_fingerprint"])
+    if conv is not None:
+        results["mesh_convergence"] = conv
     summary = [
         ("robot", f"{label}, fidelity {spec.fidelity}"),
         ("actuators", f"q1 {q[0]:.2f} mm, q2 {q[1]:.2f} mm, q3 {q3:.2f} {q3_unit}"),
         ("note", LINEAR_NOTE),
         ("note", ASSUMPTIONS),
     ]
+    if conv is not None and "discretisation_error" in conv:
+        summary.append(
+            (
+                "mesh convergence",
+                f"K∞ {conv['K_extrapolated_N_per_mm']:.4g} N/mm (Richardson, {conv['study']}): "
+                f"this mesh {100 * conv['discretisation_error']:.2f} % from it",
+            )
+        )
+    elif conv is not None:
+        summary.append(("mesh convergence", conv.get("reason") or conv.get("richardson", "")))
     return GeneratedCase(data, mesh, results=results, summary=summary)
 
 

@@ -1,9 +1,9 @@
 """Structural section of an ATHENA case file: bodies, joints, idealisation, load case.
 
-A strict pydantic v2 model (unknown keys are errors, instances are frozen).  The
-lead wires it into cases/athena*.yaml as a ``structure:`` section; until then
-``StructureSpec()`` gives the defaults below.  Units: mm, N, mm/s², degrees
-for the five-bar's angles (as everywhere in case files).
+A strict pydantic v2 model (unknown keys are errors, instances are frozen), read from
+the ``structure:`` section of cases/athena*.yaml; what a case file leaves out keeps the
+defaults below.  Units: mm, N, mm/s², degrees for the five-bar's angles (as everywhere
+in case files).
 
 Every default is an ENGINEERING ASSUMPTION (the paper gives no section,
 material or dimension of its CAD models), commented where it is set, and none
@@ -12,7 +12,7 @@ was tuned to the paper's Table 1 (ATHENA-1 130.43 N/mm, ATHENA-2 7.58 N/mm).
 Layout::
 
     structure:
-      fidelity: beam
+      fidelity: solid             # or beam
       bodies:                     # by role (geometry.topology.Role); missing roles keep defaults
         l4: {section: {type: hollow_rectangle, width: 40, height: 30, wall: 4},
              material: aluminium-6061-t6}
@@ -33,6 +33,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from athena_common.errors import InputError
+from fem.case.schema import SolverSpec
 from fem.elements.sections import section_from_spec
 from geometry.spherical import SphericalParams
 from geometry.topology import Layout, Role
@@ -195,6 +196,21 @@ class BeamMeshSpec(_Strict):
         30.0, description="beam element length, mm (each segment gets ceil(length / this) elements)"
     )  # mm; ~12 elements on a 370 mm link
     min_elements: int = Field(1, ge=1, description="least elements per segment")
+    joints: Literal["lugs", "points"] = Field(
+        "lugs",
+        description="lugs: each body's joint end at the lug where the solid model puts its "
+        "boss or block (offset along the pin axis), joined by a rigid arm to a reference point "
+        "at the joint point, so that beam and solid idealise one design; points: the bare "
+        "kinematic scheme, every joint at its point on the centre lines",
+    )
+    rigid_zone_factor: float = Field(
+        0.0,
+        ge=0.0,
+        le=1.0,
+        description="joints lugs: share of each boss or block (along the centre line) taken as "
+        "rigid, as the rigid-end-zone factor of frame programs; 0: the boss counts as link "
+        "(a lower bound on stiffness), 1: bosses fully rigid (an upper bound)",
+    )
 
 
 class SolidMeshSpec(_Strict):
@@ -205,6 +221,11 @@ class SolidMeshSpec(_Strict):
     """
 
     size: Pos = Field(14.0, description="largest TET10 edge, mm (14: both robots near 300k DOFs)")
+    size_factor: Pos = Field(
+        1.0,
+        description="every body's element size times this: a uniform refinement for mesh "
+        "convergence studies (e.g. 2, 1.41, 1)",
+    )
     wall_size_factor: Pos = Field(
         3.0, description="element size per wall thickness of hollow sections"
     )
@@ -229,6 +250,12 @@ class SolidMeshSpec(_Strict):
     )
     select_tol: Pos = Field(
         1e-3, description="tolerance of the coupled-surface selection, per element size"
+    )
+    convergence_study: str | None = Field(
+        None,
+        description="results.json of a mesh-convergence study of this model (python -m "
+        "fem.convergence), relative to the case file; the run reports its Richardson estimate "
+        "when one of the study's levels is this very model (same fingerprint)",
     )
 
 
@@ -399,13 +426,13 @@ DEFAULT_BODIES: dict[str, dict[str, Any]] = {
 
 
 class StructureSpec(_Strict):
-    """The structural model of a robot case (beam fidelity today)."""
+    """The structural model of a robot case (solid by default, beam for speed)."""
 
     fidelity: Literal["beam", "solid"] = Field(
-        "beam",
-        description="idealisation of every body: beam (Timoshenko beams, verified) or solid "
-        "(gmsh OpenCASCADE solids, TET10, the paper's kind of model; experimental: see "
-        "docs/athena-model.md)",
+        "solid",
+        description="idealisation of every body: solid (gmsh OpenCASCADE solids, TET10, the "
+        "paper's kind of model; a few minutes) or beam (Timoshenko beams with the same lugs; "
+        "well under a second, for sweeps and stiffness maps); docs/athena-model.md",
     )
     bodies: dict[Role, BodySpec] = Field(
         description="section and material by body role (roles not named keep their defaults)",
@@ -421,6 +448,9 @@ class StructureSpec(_Strict):
         SolidMeshSpec(), description="solid mesh size and bore/boss proportions"
     )
     layout: LayoutSpec = Field(LayoutSpec(), description="dimensions the kinematics leaves open")
+    solver: SolverSpec = Field(
+        SolverSpec(), description="linear solver of the generated model (the generic solver: key)"
+    )
 
     @model_validator(mode="before")
     @classmethod

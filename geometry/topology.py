@@ -88,10 +88,12 @@ class Layout:
     carriage_length: float = 60.0
     # Slider block length along the cross-slide (same block family as the carriages).
     slider_length: float = 60.0
-    # Outer cross-slide rail (P2R) 40 mm beyond the slider's farthest X (l01 - l3, s = 0).
-    cross_slide_outer: float = 40.0
-    # Inner cross-slide rail (P3R) 40 mm short of the carriage rail (X = l01 - 40).
-    cross_slide_inner: float = 40.0
+    # Outer cross-slide rail (P2R) 70 mm beyond the slider's farthest X (l01 - l3, s = 0):
+    # half the slider block + half the rail's carriage block (60/2 + 60/2) + 10 mm, so that
+    # the two blocks on the cross-slide never meet over the slider's travel.
+    cross_slide_outer: float = 70.0
+    # Inner cross-slide rail (P3R) 70 mm short of the carriage rail (X = l01 - 70), likewise.
+    cross_slide_inner: float = 70.0
     # q4 drive housing on the instrument's outer end, along the instrument axis.
     holder_length: float = 50.0
     spherical: SphericalParams = field(default_factory=SphericalParams)

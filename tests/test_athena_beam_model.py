@@ -3,7 +3,9 @@
 What is checked, against references that do not come from the code under test:
 
 - the generated case is a plain generic case (schema-valid, JSON-serialisable), every
-  joint a connector between two coincident one-node sets;
+  joint a connector between two ends at the joint point: one-node sets (``joints:
+  points``), or reference points tied rigidly to the body's lug node (``joints: lugs``,
+  the default), the lug offset from the joint point along the pin axis;
 - the locked model of each robot solves (no mechanism), passes the engine's residual and
   equilibrium self-checks, and its reactions balance 30 N along the instrument plus the
   weight of every body computed here from textbook section areas x centre-line length x
@@ -29,6 +31,7 @@ import scipy.sparse.linalg as sla
 from fem.case.schema import parse
 from fem.constraints.elimination import eliminate
 from fem.errors import MechanismError
+from fem.solve import mechanism
 from fem.solve.analysis import analyse, assemble, build_dofmap, reduce_matrix
 from fem.solve.mechanism import MECHANISM_RATIO
 from geometry.athena_case import Pose, load_case
@@ -51,11 +54,41 @@ def _case(arch: str, pose: tuple[float, float, float] | None = None):
     return dataclasses.replace(c, pose=Pose(np.radians(psi), np.radians(theta), 0.0, l_ins))
 
 
-@pytest.fixture(scope="module", params=ARCHS)
+MODES = ("lugs", "points")
+
+
+@pytest.fixture(scope="module", params=[(a, m) for a in ARCHS for m in MODES], ids=str)
 def built(request):
-    case = _case(request.param)
-    data, mesh = beam_case(case)
+    arch, mode = request.param
+    case = _case(arch)
+    spec = StructureSpec(mesh={"joints": mode})
+    data, mesh = beam_case(case, spec)
     return case, topology(case), data, mesh
+
+
+def _end(data: dict, mesh, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """(position, body nodes) of a connector end: a reference point or a one-node set."""
+    rp = {r["name"]: r for r in data.get("reference_points", [])}
+    if name in rp:
+        kc = [c for c in data["couplings"] if c["reference"] == name]
+        assert len(kc) == 1 and kc[0]["type"] == "kinematic"
+        return np.array(rp[name]["at"]), mesh.node_sets[kc[0]["nodes"]]
+    return mesh.points[mesh.node_sets[name][0]], mesh.node_sets[name]
+
+
+def _centre_line_lengths(case, data, topo) -> dict[str, float]:
+    """Length of every body's centre line: the topology's, or the solid layout's (lugs)."""
+    if "reference_points" not in data:
+        return {b.name: b.length for b in topo.bodies}
+    from geometry.solid_model import layout_solids
+
+    lay = layout_solids(topo, StructureSpec())
+    return {
+        b.name: b.length
+        if b.role == "frame"
+        else float(np.linalg.norm(np.diff(lay.centre_lines[b.name], axis=0), axis=1).sum())
+        for b in topo.bodies
+    }
 
 
 def _area(sec: dict) -> float:
@@ -84,33 +117,69 @@ def test_generated_case_is_a_plain_generic_case(built):
     assert {p.name for p in case.parts} == {b.name for b in topo.bodies}
     assert all(mesh.cell_sets[p.cells][0] == "line" for p in case.parts)
     assert {c.name for c in case.connectors} == {j.name for j in topo.joints}
+    lugs = "reference_points" in data
     for c in case.connectors:
-        na, nb = mesh.node_sets[c.a], mesh.node_sets[c.b]
-        assert na.size == nb.size == 1
-        assert na[0] != nb[0]  # each body has its own node at the joint
-        assert np.linalg.norm(mesh.points[na[0]] - mesh.points[nb[0]]) <= 1e-9
         j = topo.joint(c.name)
+        (pa, na), (pb, nb) = _end(data, mesh, c.a), _end(data, mesh, c.b)
+        # both ends at the joint point: the connector's rotation centre is the kinematic one
+        assert np.linalg.norm(pa - j.point) <= 1e-9 and np.linalg.norm(pb - j.point) <= 1e-9
+        assert np.intersect1d(na, nb).size == 0  # each body has its own node(s)
+        for bn, nodes in ((j.body_a, na), (j.body_b, nb)):
+            assert np.isin(nodes, mesh.cell_sets[bn][1]).all()
+            if not lugs or topo.body(bn).role == "frame":
+                assert nodes.size == 1
+                assert np.linalg.norm(mesh.points[nodes[0]] - j.point) <= 1e-9
+            else:
+                # rigid zone factor 0: the lug node alone, at most a lug's offset away
+                assert nodes.size == 1
+                assert np.linalg.norm(mesh.points[nodes[0]] - j.point) <= 100.0
         assert c.type == ("lock" if j.active else j.type)
     # no node is shared by two bodies: bodies meet only through connectors
     owners = np.concatenate([np.unique(cells) for _, cells in mesh.cell_sets.values()])
     assert owners.size == np.unique(owners).size == mesh.points.shape[0]
     # every body is split into beams: each segment at least once, long segments more
-    for b in topo.bodies:
-        seg = np.linalg.norm(np.diff(b.points, axis=0), axis=1)
-        assert mesh.cell_sets[b.name][1].shape[0] == np.maximum(1, np.ceil(seg / 30.0)).sum()
+    if not lugs:
+        for b in topo.bodies:
+            seg = np.linalg.norm(np.diff(b.points, axis=0), axis=1)
+            assert mesh.cell_sets[b.name][1].shape[0] == np.maximum(1, np.ceil(seg / 30.0)).sum()
+
+
+def test_lug_offsets_lie_along_the_pin_axes():
+    """A lug moved along its own pin axis does not change the kinematics (a bore end)."""
+    from geometry.solid_model import layout_solids
+
+    for arch in ARCHS:
+        case = _case(arch)
+        topo = topology(case)
+        data, mesh = beam_case(case)
+        lay = layout_solids(topo, StructureSpec())
+        ends = {(c["name"], i): c[k] for c in data["connectors"] for i, k in ((0, "a"), (1, "b"))}
+        checked = 0
+        for (jn, i), name in ends.items():
+            j = topo.joint(jn)
+            bn = (j.body_a, j.body_b)[i]
+            srf = lay.surfaces[(jn, bn)]
+            if topo.body(bn).role == "frame" or srf.kind != "bore":
+                continue
+            _, nodes = _end(data, mesh, name)
+            off = mesh.points[nodes[0]] - j.point
+            assert np.linalg.norm(np.cross(off, srf.axis)) <= 1e-9 * max(1.0, np.linalg.norm(off))
+            checked += 1
+        assert checked >= 20
 
 
 def test_locked_model_solves_and_balances_load_and_weight(built):
-    _, topo, data, mesh = built
+    case, topo, data, mesh = built
     sol = analyse(build(data, mesh))  # raises MechanismError if the locked robot could move
     # the engine's self-checks (analyse raises above 1e-6); measured ~1e-12
     assert sol.checks["residual"] < 1e-9
     assert sol.checks["equilibrium_error"] < 1e-9
     # weight of every body from its section dims, centre-line length and density (1 g)
     weight = 0.0
+    length = _centre_line_lengths(case, data, topo)
     for b in topo.bodies:
         spec = DEFAULT_BODIES[b.role]
-        weight += _area(spec["section"]) * b.length * get_material(spec["material"]).density
+        weight += _area(spec["section"]) * length[b.name] * get_material(spec["material"]).density
     weight *= 9810.0
     F = 30.0 * topo.instrument_axis  # the tissue pushes the instrument back towards P
     want = np.array([0.0, 0.0, weight]) - F  # supports carry the weight and hold F
@@ -128,7 +197,8 @@ def test_tip_displacement_does_not_depend_on_subdivision(built):
     refining 30 → 10 mm elements changes the tip displacement only by rounding."""
     case, _, data, mesh = built
     coarse = analyse(build(data, mesh))
-    d_f, m_f = beam_case(case, StructureSpec(mesh={"element_length": 10.0}))
+    mode = "lugs" if "reference_points" in data else "points"
+    d_f, m_f = beam_case(case, StructureSpec(mesh={"element_length": 10.0, "joints": mode}))
     fine = analyse(build(d_f, m_f))
     uc = coarse.displacement[mesh.node_sets["tip"][0]]
     uf = fine.displacement[m_f.node_sets["tip"][0]]
@@ -140,15 +210,15 @@ def _null_modes(model, k: int = 3):
 
     Built with the same calls as analyse().  The metric is the physical displacement
     u = T z weighted by the stiffness diagonal, so the eigenvalue is independent of how the
-    reduced unknowns are chosen and of units (mm vs rad); every DOF here is a beam node, so
-    diag(K) > 0.  Shift-invert at a small negative shift (the pencil is only semi-definite
-    when there is a mechanism).
+    reduced unknowns are chosen and of units (mm vs rad); reference points (no stiffness of
+    their own) get the engine's floor.  Shift-invert at a small negative shift (the pencil is
+    only semi-definite when there is a mechanism).
     """
     dm = build_dofmap(model)
     K, _ = assemble(model, dm)
     el = eliminate(model, dm)
     Kr = reduce_matrix(K, el)
-    D = K.diagonal()
+    D = mechanism.energy_weights(K, dm, model.points)
     assert (D > 0).all()
     M = (el.T.T @ sp.diags(D) @ el.T).tocsc()
     w, V = sla.eigsh(Kr.tocsc(), k=k, M=M, sigma=-1e-7, which="LM")
@@ -219,7 +289,8 @@ def test_released_q4_spins_the_instrument_only(arch):
     assert max(_angle(r, topo.instrument_axis) for r in rot) <= 1e-6
     assert np.linalg.norm(tr, axis=1).max() <= 1e-9 * amp * case.params.l
     # nothing else moves: the rest of the robot is at rest in this mode
-    others = np.setdiff1d(np.arange(dm.n_nodes), nodes)
+    # (every other body's nodes; the instrument's reference points turn with it)
+    others = np.setdiff1d(np.unique(np.concatenate([c for _, c in mesh.cell_sets.values()])), nodes)
     rest = np.array([U[dm.offset[n] : dm.offset[n] + 6, 0] for n in others])
     assert np.abs(rest).max() <= 1e-9 * amp * case.params.l
 

@@ -68,7 +68,7 @@ def test_unknown_key_names_line_and_suggests(tmp_path):
 
 def test_structure_section_is_strict(tmp_path):
     # the structural section exists now (issue 8); a misspelt key inside it is still an error
-    err, lines = _bad(tmp_path, "workspace:\n", "structure: {fidelty: beam}\nworkspace:\n")
+    err, lines = _bad(tmp_path, "  fidelity: solid ", "  fidelty: beam ")
     assert "unknown key 'fidelty'" in err.what and "did you mean 'fidelity'" in err.fix
     assert err.where.endswith(f":{_line_of(lines, 'fidelty')} (structure.fidelty)")
 

@@ -18,8 +18,8 @@ from geometry.beam_model import beam_case, build
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ROOT / "cases"
-BEAM = ["structure.fidelity=beam"]  # the default, verified idealisation
-SOLID = ["structure.fidelity=solid"]  # experimental (slow tests below)
+BEAM = ["structure.fidelity=beam"]  # the fast idealisation
+SOLID = ["structure.fidelity=solid"]  # the default (slow tests below)
 
 
 @pytest.fixture(scope="module", params=["athena1", "athena2"])
@@ -93,21 +93,20 @@ def test_the_run_is_the_beam_model_of_the_geometry_package(robot_run):
         ("  l2max: 375 ", "  l2max: 300 ", "q3 = ", "(pose)"),
         ("  l1: 370 ", "  l1: 150 ", "a link is too short to close the chain", "(pose)"),
         (
-            "workspace:\n",
-            "structure:\n  bodies:\n    l4: {section: {type: rectangle, width: 30, "
-            "height: 20}}\nworkspace:\n",
+            ", height: 30, wall: 4}, material: aluminium-6061-t6}\n    cylinder:",
+            ", height: 30, wall: 4}}\n    cylinder:",
             "required field 'material' is missing",
             "(structure.bodies.l4.material)",
         ),
         (
-            "workspace:\n",
-            "structure:\n  layout: {spherical: {axis: [0, 0, 0]}}\nworkspace:\n",
+            "  joints: {} ",
+            "  layout: {spherical: {axis: [0, 0, 0]}}\n  joints: {} ",
             "must not be the zero vector",
             "(structure.layout.spherical",
         ),
         (
-            "workspace:\n",
-            "structure:\n  joints: {R1: {stiffness: {rx: 1.0e3}}}\nworkspace:\n",
+            "  joints: {} ",
+            "  joints: {R1: {stiffness: {rx: 1.0e3}}} ",
             "unknown joint(s) ['R1']",
             "(structure",
         ),
@@ -144,10 +143,9 @@ def test_solid_run_has_complete_results(solid_run):
     assert res["compliance_budget"]["closure_error"] < 1e-6
     assert set(res) <= set(RESULT_KEYS)
     assert (out / "model.yaml").exists() and (out / "model.inp").exists()
-    # the run reports its idealisation's K beside the beam model's reading of the same
-    # robot; the idealisations differ by the bosses, bores and stacked lugs of the solids
-    # (measured +21 % ATHENA-1, +7.5 % ATHENA-2; the 15 % goal of issue 8 is tracked by
-    # the issue's note; this bound guards against a regression)
+    # issue 8: solid and beam agree on K within 15 %.  The beam model carries the solid's
+    # lugs (structure.mesh.joints: lugs) but not the stiffness of its bosses and blocks,
+    # so it is the softer one (measured: ATHENA-1 solid +11.0 %, ATHENA-2 +14.3 %)
     beam = run(CASES / f"{arch}.yaml", out.parent / "beam", BEAM, quiet=True, images=False)
     k_s, k_b = res["stiffness_force_only_N_per_mm"], beam["stiffness_force_only_N_per_mm"]
-    assert k_s == pytest.approx(k_b, rel=0.25)
+    assert k_b < k_s <= 1.15 * k_b

@@ -49,9 +49,9 @@ from materials import get_material
 
 CASES = Path(__file__).resolve().parents[1] / "cases"
 ARCHS = ("athena1", "athena2")
-# TODO(coarse mesh): size 24 / wall factor 5 (~40k DOFs) fails in gmsh on ATHENA-1 ("invalid
-# boundary mesh", "periodic surface"); until the geometry meshes robustly coarse, the tests
-# run the default mesh (~330k DOFs, ~2 min a robot), all marked slow.
+# The default mesh (~356k DOFs, ~1.5 min a robot): coarser levels mesh too since issue 8
+# (structure.solid.size_factor), but curved faces keep their resolution below the default,
+# so a coarse level saves little; all tests that mesh are marked slow.
 COARSE = SolidParams()
 NO_GRAVITY = {"load": {"gravity": [0.0, 0.0, 0.0]}}
 
@@ -103,19 +103,15 @@ def test_generated_case_is_a_plain_generic_case(built):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    reason="open (issue 8): small round bodies (the 16 mm rod) are meshed with elements up to "
-    "14 mm, so their quadratic geometry loses 0.28 % of the volume; needs a size per curvature",
-    strict=False,
-)
 def test_meshed_volume_and_mass_match_the_occ_solids(built):
     """Σ det J over the TET10 mesh vs OCC's exact volume, per body.
 
     Planar bodies match to rounding.  Curved boundaries (bosses, bores, tubes) are
     interpolated by quadratic triangles through points on the true surface: the chordal
-    volume error of a quadratic arc falls like (h/r)⁴. Measured at the default mesh: worst
-    2.7e-4 (frame_rcm, meshed twice coarser than the links), hence the bound 1e-3; flat
-    bodies match to rounding.
+    volume error of a quadratic arc falls like (h/r)⁴, and curved faces get at least 8
+    elements per 2π (gmsh's curvature sizing). Measured at the default mesh: worst 2.7e-4
+    (the rod; 4.7e-4 the instrument at size_factor 2), hence the bound 1e-3; flat bodies
+    match to rounding.
     """
     _, spec, topo, data, mesh, vols = built
     model = build(data, mesh)
@@ -133,17 +129,13 @@ def test_meshed_volume_and_mass_match_the_occ_solids(built):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    reason="open (issue 8): the guide surfaces of sliding joints are found incompletely "
-    "(q1@frame_rail: 7732 of 12000 mm²), so those couplings tie too little of the rail",
-    strict=False,
-)
 def test_every_joint_has_two_coupled_surfaces_of_the_ideal_area(built):
     """Facet area vs 2π r w (bores) or perimeter x length (guides, sleeve holes).
 
     TRI6 facets with their six nodes on the cylinder: the area error of a quadratic
     interpolant of a circular arc of angle θ is ~θ⁴/2880 relative — ≤ 1e-3 for θ ≤ 1.2 rad
-    (a bore resolved by >= 5 facets round); measured ≤ 4e-4.  Profiles are flat: exact.
+    (a bore resolved by >= 5 facets round); measured ≤ 4e-4 (bores), 1.8e-3 (the piston
+    rod's round guide, meshed coarser).  Rectangular profiles are flat: exact.
     """
     _, spec, topo, _, mesh, _ = built
     lay = layout_solids(topo, spec, COARSE)
@@ -154,7 +146,8 @@ def test_every_joint_has_two_coupled_surfaces_of_the_ideal_area(built):
             assert fac.shape[0] > 0, srf.name
             _, dA = surface.area_vectors(mesh.points[fac])
             area = float(np.linalg.norm(dA, axis=2).sum())
-            tol = 2e-3 if srf.kind == "bore" else 1e-9
+            flat = srf.kind == "profile" and srf.shape == "rect"
+            tol = 1e-9 if flat else 2e-3
             assert area == pytest.approx(srf.area, rel=tol), (srf.name, area, srf.area)
             # all its nodes belong to its own body
             cells = mesh.cell_sets[bn][1]

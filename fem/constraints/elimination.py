@@ -380,7 +380,10 @@ def eliminate(model: Model, dm: DofMap) -> Elimination:
         owner = np.concatenate([owner, np.full(piv_full.size, idx)])
         equations.append(ConnectorEquations(c.name, np.asarray(locked), D, end_dofs, piv_full))
         # Substitute the pivots: T ← T Sub, Sub = identity on the kept columns plus the pivot rows.
-        keep = np.setdiff1d(np.arange(retained.size), piv)
+        # (a mask, not setdiff1d: that sorts ~1e6 retained DOFs once per connector)
+        keep_mask = np.ones(retained.size, dtype=bool)
+        keep_mask[piv] = False
+        keep = np.flatnonzero(keep_mask)
         pos = np.full(retained.size, -1)
         pos[keep] = np.arange(keep.size)
         Sub = sp.csr_matrix(

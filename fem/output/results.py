@@ -103,6 +103,13 @@ RESULT_KEYS: dict[str, tuple[str, str]] = {
     "reference": ("", "values to compare with: source, this_robot, rows {label: {key: value}}"),
     "assumptions": ("", "what the generated model assumes (a reader must see it)"),
     "analysis_note": ("", "how this analysis differs from the reference's"),
+    "model_fingerprint": ("", "sha256 of the generated model's inputs (studies match runs by it)"),
+    "mesh_convergence": (
+        "N/mm",
+        "the case's mesh-convergence study: {study, parameter, levels, applies, this_level, "
+        "K_extrapolated_N_per_mm, observed_order, discretisation_error (this mesh's |K − K∞| / "
+        "K∞), von_mises_peak_behaviour}; applies false when no level is this model",
+    ),
 }
 """Every key a ``results.json`` may hold: (unit, meaning); docs/results.md is generated from it."""
 

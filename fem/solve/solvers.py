@@ -60,8 +60,12 @@ def choose(K: sp.csr_matrix, method: Method = "auto") -> str:
         return method
     if not _have_pardiso():
         return "superlu" if K.shape[0] < 200_000 else "amg"
-    # Half the free memory: K, Tᵀ K T and the recovery arrays need the rest.
-    return "pardiso" if estimate_factor_bytes(K) < 0.5 * available_memory() else "amg"
+    # 0.8 of the free memory: the estimate overstates matrices with dense constraint blocks
+    # (a distributing coupling joined to another surface couples all their nodes; such a
+    # block is full already and does not fill further): the solid ATHENA-2 (348k unknowns,
+    # nnz 1.0e8) is estimated at 11.9 GB and peaks at 5.4 GiB in all.  AMG-CG converges badly
+    # on those constrained models, so the direct solver is worth the risk.
+    return "pardiso" if estimate_factor_bytes(K) < 0.8 * available_memory() else "amg"
 
 
 def _have_pardiso() -> bool:
@@ -85,14 +89,25 @@ class Factorization:
     def solve(self, b: np.ndarray, rtol: float | None = None, maxiter: int = 2000) -> np.ndarray:
         """Solve for ``b`` ``(n,)`` or ``(n, k)``; ``rtol``/``maxiter`` only affect AMG-CG."""
         t = time.perf_counter()
-        if self.method == "pardiso":
-            x = self._impl.solve(self._upper, b)
-        elif self.method == "superlu":
-            x = self._impl.solve(b)
+        if self.method in ("pardiso", "superlu"):
+            x = self._direct(b)
+            # One step of iterative refinement when the residual is above 1e-12: models with
+            # reference points on long lever arms (the robots' couplings) are ill-conditioned
+            # enough that a plain solve leaves ~1e-7 (solid ATHENA-2: 5.8e-7 → 2e-12).
+            r = b - self.K @ x
+            nb = np.linalg.norm(b, axis=0)
+            if np.any(np.linalg.norm(r, axis=0) > 1e-12 * np.maximum(nb, 1e-300)):
+                x = x + self._direct(r)
+                self.info["refinement_steps"] = self.info.get("refinement_steps", 0) + 1
         else:
             x = _amg_solve(self, b, self.info["rtol"] if rtol is None else rtol, maxiter)
         self.info["solve_s"] = self.info.get("solve_s", 0.0) + time.perf_counter() - t
         return x
+
+    def _direct(self, b: np.ndarray) -> np.ndarray:
+        if self.method == "pardiso":
+            return self._impl.solve(self._upper, b)
+        return self._impl.solve(b)
 
 
 def factorize(

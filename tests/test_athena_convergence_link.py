@@ -1,0 +1,78 @@
+"""A robot run reports the mesh-convergence study of its own model, and only of it.
+
+``structure.solid.convergence_study`` names a ``fem.convergence`` results file; the run
+attaches its Richardson estimate when one level of the study has the run's model
+fingerprint (geometry.structure.model_fingerprint), and says it does not apply otherwise.
+No meshing here: the study file is written by the test.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import pytest
+
+from fem.errors import InputError
+from geometry.athena_case import load_case
+from geometry.structure import mesh_convergence, model_fingerprint
+from geometry.structure_spec import StructureSpec
+
+CASES = Path(__file__).resolve().parents[1] / "cases"
+
+
+def _case(tmp_path: Path, study: str | None, **solid):
+    case = load_case(CASES / "athena1.yaml")
+    spec = StructureSpec(solid={"convergence_study": study, **solid})
+    return dataclasses.replace(case, structure=spec, path=tmp_path / "athena1.yaml")
+
+
+def _study(tmp_path: Path, fingerprints: list[str]) -> str:
+    K = [900.0, 950.0, 975.0]  # K∞ = 1000 with order 1 on h = 4, 2, 1: 10 %, 5 %, 2.5 %
+    levels = [
+        {"value": v, "dofs": d, "K_N_per_mm": k, "relative_size": h, "model_fingerprint": fp}
+        for v, d, k, h, fp in zip((2, 1.41, 1), (1, 2, 3), K, (4, 2, 1), fingerprints, strict=True)
+    ]
+    rich = {"limit": 1000.0, "order": 1.0, "C": -25.0, "error_by_level": [0.1, 0.05, 0.025]}
+    doc = {"parameter": "structure.solid.size_factor", "levels": levels, "richardson": rich}
+    doc["von_mises_peak_behaviour"] = {"l4": "converging"}
+    (tmp_path / "study.json").write_text(json.dumps(doc))
+    return "study.json"
+
+
+def test_fingerprint_ignores_names_and_pointers_but_not_the_model(tmp_path):
+    a = _case(tmp_path, None)
+    b = _case(tmp_path, "elsewhere.json")  # a pointer to results is not an input
+    c = _case(tmp_path, None, size_factor=1.41)
+    assert model_fingerprint(a) == model_fingerprint(b) != model_fingerprint(c)
+    assert model_fingerprint(dataclasses.replace(a, name="other")) == model_fingerprint(a)
+
+
+def test_the_matching_level_gives_the_discretisation_error(tmp_path):
+    probe = _case(tmp_path, None, size_factor=1.41)  # the study's middle level
+    fps = ["x", model_fingerprint(probe), "y"]
+    case = _case(tmp_path, _study(tmp_path, fps), size_factor=1.41)
+    out = mesh_convergence(case, model_fingerprint(case))
+    assert out["applies"] and out["this_level"] == 1
+    assert out["discretisation_error"] == pytest.approx(0.05)
+    assert out["K_extrapolated_N_per_mm"] == 1000.0
+    assert out["von_mises_peak_behaviour"] == {"l4": "converging"}
+
+
+def test_a_study_of_another_model_does_not_apply(tmp_path):
+    case = _case(tmp_path, _study(tmp_path, ["x", "y", "z"]))
+    out = mesh_convergence(case, model_fingerprint(case))
+    assert out["applies"] is False and "fingerprints differ" in out["reason"]
+    assert "discretisation_error" not in out
+
+
+def test_a_missing_study_is_an_input_error_and_beam_runs_ignore_it(tmp_path):
+    case = _case(tmp_path, "missing.json")
+    with pytest.raises(InputError, match="cannot be read") as e:
+        mesh_convergence(case, model_fingerprint(case))
+    assert "structure.solid.convergence_study" in e.value.where
+    beam = dataclasses.replace(
+        case, structure=case.structure.model_copy(update={"fidelity": "beam"})
+    )
+    assert mesh_convergence(beam, model_fingerprint(beam)) is None
