@@ -49,14 +49,21 @@ def richardson(h: np.ndarray, k: np.ndarray) -> dict[str, float]:
     """
     h, k = np.asarray(h, float), np.asarray(k, float)
     d12, d23 = k[0] - k[1], k[1] - k[2]
-    if d12 * d23 <= 0 or abs(d23) >= abs(d12):
-        raise ValueError("not in the asymptotic range: the changes do not shrink monotonically")
+    if d12 * d23 <= 0:
+        raise ValueError("not in the asymptotic range: the changes are not monotone")
     ratio = d12 / d23
 
     def f(p: float) -> float:
         return (h[0] ** p - h[1] ** p) / (h[1] ** p - h[2] ** p) - ratio
 
-    p = brentq(f, 1e-3, 20.0)
+    # With uneven steps the finer change may be the larger one (a bigger step in h); the
+    # sequence is asymptotic when some order p in (0, 20] explains the two changes.
+    try:
+        p = brentq(f, 1e-3, 20.0)
+    except ValueError:
+        raise ValueError(
+            "not in the asymptotic range: no order p in (0, 20] fits the changes"
+        ) from None
     C = d23 / (h[1] ** p - h[2] ** p)
     k_inf = k[2] - C * h[2] ** p
     return {"order": float(p), "limit": float(k_inf), "C": float(C)}
@@ -120,16 +127,24 @@ def study(
     h = h / h[-1]  # relative element size, finest = 1
     for lv, hh in zip(levels, h, strict=True):
         lv["relative_size"] = float(hh)
-    out: dict[str, Any] = {
-        "case": str(case),
-        "parameter": param,
-        "overrides": list(overrides or []),
-        "levels": levels,
-    }
+    return summarise(
+        {"case": str(case), "parameter": param, "overrides": list(overrides or [])}, levels
+    )
+
+
+def summarise(head: dict[str, Any], levels: list[dict[str, Any]]) -> dict[str, Any]:
+    """The study's results from its levels (coarse to fine, each with ``relative_size``).
+
+    Richardson on the three finest levels; the von Mises peak of each part classified.
+    Also re-derives a stored study: ``summarise(res, res["levels"])``.
+    """
+    out: dict[str, Any] = {**{k: head[k] for k in ("case", "parameter", "overrides")}}
+    out["levels"] = levels
+    h = np.array([lv["relative_size"] for lv in levels])
     K = np.array([lv["K_N_per_mm"] for lv in levels])
     try:
         rich = richardson(h[-3:], K[-3:])
-        rich["error_by_level"] = [abs(k - rich["limit"]) / abs(rich["limit"]) for k in K]
+        rich["error_by_level"] = [float(abs(k - rich["limit"]) / abs(rich["limit"])) for k in K]
         out["richardson"] = rich
     except ValueError as exc:
         out["richardson"] = {"error": str(exc)}

@@ -90,9 +90,11 @@ def _lug_zones(topo: Topology, spec: StructureSpec):
     connector acts there, so the joint's rotation centre is the kinematic one), tied
     rigidly (kinematic coupling) to the body's nodes within ``f`` times the half extent,
     along the centre line, of its boss (radius R, width w about axis a: 0.5 |t·a| w +
-    R √(1 − (t·a)²) along tangent t) or of the block it runs in, ``f`` =
-    ``mesh.rigid_zone_factor`` (0: the lug vertex alone, a rigid arm; 1: bosses fully
-    rigid).  Frame bodies keep the kinematic points (they are clamped at every joint).
+    R √(1 − (t·a)²) along tangent t) or of the block it runs in.  ``f`` = 1 at locked
+    joints (q1–q4, S1, S2: the solid model ties their surfaces by kinematic couplings, so
+    the boss moves rigidly) and ``mesh.rigid_zone_factor`` at passive ones (default 0: the
+    lug vertex alone, a rigid arm, as a distributing coupling lets the boss deform).  Frame
+    bodies keep the kinematic points (they are clamped at every joint).
 
     Returns:
         lines: ``{body: (k, 3)}``; vertices: ``{body: (n,)}`` the index in ``lines`` of each
@@ -139,7 +141,10 @@ def _lug_zones(topo: Topology, spec: StructureSpec):
                         r.append(0.5 * (srf.span[1] - srf.span[0]) * abs(float(t @ srf.frame[0])))
             z = zones.setdefault((b.name, i), [[], 0.0, 0.0])
             z[0].append(j.name)
-            z[1], z[2] = max(z[1], f * r[0]), max(z[2], f * r[1])
+            # a locked joint's surface is tied by a kinematic coupling in the solid model: its
+            # boss or block moves rigidly there, so it is rigid here too
+            fj = 1.0 if (j.active or j.type == "lock") else f
+            z[1], z[2] = max(z[1], fj * r[0]), max(z[2], fj * r[1])
     return lines, vertices, zones
 
 

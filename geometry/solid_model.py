@@ -19,7 +19,17 @@ constants :data:`DEFAULTS` of this module, mm):
   size of the joint's bodies, or the guide's radius when the axis runs along a guide);
 - a **sleeve** at each prismatic / cylindrical joint of which it is the sliding (outer)
   body: a block of the joint's block length around the guide with the guide's outer
-  profile as its hole; the guiding (inner) body runs straight through it.
+  profile as its hole; the guiding (inner) body runs straight through it, and is cut (as
+  conforming pieces of one continuum) at the block's two end planes, so that its coupled
+  guide surface is exactly the part inside the block;
+- a hollow body's core stops in a plane just beyond each of its bosses and blocks (the
+  link's end is a solid plug), and a boss nearly tangent to a neighbouring boss's end
+  face is narrowed to clear it (the holder's collar): both keep the booleans free of
+  slivers that gmsh cannot mesh.
+
+Boxes are placed by a rotation and a translation (an affine map would turn their planes
+into B-splines), curved faces get at least 8 elements per 2π, and a face or body that
+gmsh fails to mesh is retried with the next surface algorithm (:func:`_generate`).
 
 Joint stacking (bodies must not overlap): the bosses of one axis line at one point are
 stacked side by side along the axis — two bodies at −w/2 and +w/2, a hub body (in several

@@ -207,9 +207,10 @@ class BeamMeshSpec(_Strict):
         0.0,
         ge=0.0,
         le=1.0,
-        description="joints lugs: share of each boss or block (along the centre line) taken as "
-        "rigid, as the rigid-end-zone factor of frame programs; 0: the boss counts as link "
-        "(a lower bound on stiffness), 1: bosses fully rigid (an upper bound)",
+        description="joints lugs: share of each passive joint's boss or block (along the centre "
+        "line) taken as rigid, as the rigid-end-zone factor of frame programs (locked joints are "
+        "always rigid over their boss: kinematic couplings in the solid model); 0: the boss "
+        "counts as link, 1: fully rigid",
     )
 
 

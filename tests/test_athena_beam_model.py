@@ -130,9 +130,18 @@ def test_generated_case_is_a_plain_generic_case(built):
                 assert nodes.size == 1
                 assert np.linalg.norm(mesh.points[nodes[0]] - j.point) <= 1e-9
             else:
-                # rigid zone factor 0: the lug node alone, at most a lug's offset away
-                assert nodes.size == 1
-                assert np.linalg.norm(mesh.points[nodes[0]] - j.point) <= 100.0
+                # passive (rigid zone factor 0): the lug node alone, at most a lug's offset
+                # away, unless a locked joint at the same point makes the boss rigid (the
+                # nodes inside it, as the solid's kinematic coupling)
+                near = np.linalg.norm(mesh.points[nodes] - j.point, axis=1).min()
+                assert near <= 100.0
+                locked_here = any(
+                    (k.active or k.type == "lock")
+                    and bn in (k.body_a, k.body_b)
+                    and np.linalg.norm(k.point - j.point) <= 1e-9
+                    for k in topo.joints
+                )
+                assert nodes.size == 1 or locked_here
         assert c.type == ("lock" if j.active else j.type)
     # no node is shared by two bodies: bodies meet only through connectors
     owners = np.concatenate([np.unique(cells) for _, cells in mesh.cell_sets.values()])

@@ -144,8 +144,8 @@ def test_solid_run_has_complete_results(solid_run):
     assert set(res) <= set(RESULT_KEYS)
     assert (out / "model.yaml").exists() and (out / "model.inp").exists()
     # issue 8: solid and beam agree on K within 15 %.  The beam model carries the solid's
-    # lugs (structure.mesh.joints: lugs) but not the stiffness of its bosses and blocks,
-    # so it is the softer one (measured: ATHENA-1 solid +11.0 %, ATHENA-2 +14.3 %)
+    # lugs and makes locked joints rigid over their bosses as the solid's kinematic couplings
+    # do (structure.mesh.joints: lugs); measured: ATHENA-1 beam −8.6 %, ATHENA-2 +5.8 %
     beam = run(CASES / f"{arch}.yaml", out.parent / "beam", BEAM, quiet=True, images=False)
     k_s, k_b = res["stiffness_force_only_N_per_mm"], beam["stiffness_force_only_N_per_mm"]
-    assert k_b < k_s <= 1.15 * k_b
+    assert abs(k_b / k_s - 1.0) <= 0.15
