@@ -64,7 +64,8 @@ structure:        # the structural model (paper section 3); docs/athena-model.md
   frame: {support: joints}   # every frame joint clamped: the paper's fixed frame (section 3)
   load: {tip_force: 30, gravity: [0, 0, -9810]}   # paper section 3: 30 N along the instrument, 1 g (Z up: assumption)
   mesh: {element_length: 30, joints: lugs}         # beam fidelity: element length, mm; joints at the solid's lugs
-  solid: {size: 14}  # largest TET10 edge, mm: ~330k DOFs a robot; bores, bosses: docs/case-file.md
+  solid:           # TET10 mesh; bores, bosses: docs/case-file.md
+    size: 14       # largest TET10 edge, mm: ~355k DOFs a robot
 workspace:
   grid: {x: [0, 300], y: [-500, 500], z: [-350, 0], step: 2}   # paper section 4: 13,314,576 points
   # Required surgical volume: same assumption as athena1.yaml (the paper's ref. 22 is not available).

@@ -101,14 +101,18 @@ def model_fingerprint(case: AthenaCase) -> str:
 def mesh_convergence(case: AthenaCase, fingerprint: str) -> dict[str, Any] | None:
     """The case's mesh-convergence study (``structure.solid.convergence_study``), if any.
 
+    A study file that does not exist gives ``applies: false`` with the reason.
+
     Raises:
-        InputError: the study file named by the case does not exist or is not a study.
+        InputError: the study file named by the case is not a study.
     """
     ref = case.structure.solid.convergence_study
     if case.structure.fidelity != "solid" or ref is None:
         return None
     path = (case.path.parent / ref).resolve()
     where = f"{case.path} (structure.solid.convergence_study)"
+    if not path.is_file():  # a case file copied elsewhere: say so, do not stop the run
+        return {"study": ref, "applies": False, "reason": f"no study file at {path}"}
     try:
         study = json.loads(path.read_text())
         levels = study["levels"]

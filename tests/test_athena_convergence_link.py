@@ -67,11 +67,15 @@ def test_a_study_of_another_model_does_not_apply(tmp_path):
     assert "discretisation_error" not in out
 
 
-def test_a_missing_study_is_an_input_error_and_beam_runs_ignore_it(tmp_path):
-    case = _case(tmp_path, "missing.json")
+def test_a_broken_study_is_an_input_error_a_missing_one_a_reason(tmp_path):
+    (tmp_path / "broken.json").write_text("{not json")
+    case = _case(tmp_path, "broken.json")
     with pytest.raises(InputError, match="cannot be read") as e:
         mesh_convergence(case, model_fingerprint(case))
     assert "structure.solid.convergence_study" in e.value.where
+    case = _case(tmp_path, "missing.json")
+    out = mesh_convergence(case, model_fingerprint(case))
+    assert out["applies"] is False and "no study file" in out["reason"]
     beam = dataclasses.replace(
         case, structure=case.structure.model_copy(update={"fidelity": "beam"})
     )

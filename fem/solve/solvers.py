@@ -91,13 +91,23 @@ class Factorization:
         t = time.perf_counter()
         if self.method in ("pardiso", "superlu"):
             x = self._direct(b)
-            # One step of iterative refinement when the residual is above 1e-12: models with
-            # reference points on long lever arms (the robots' couplings) are ill-conditioned
-            # enough that a plain solve leaves ~1e-7 (solid ATHENA-2: 5.8e-7 → 2e-12).
-            r = b - self.K @ x
-            nb = np.linalg.norm(b, axis=0)
-            if np.any(np.linalg.norm(r, axis=0) > 1e-12 * np.maximum(nb, 1e-300)):
-                x = x + self._direct(r)
+            # Iterative refinement (at most 3 steps) while the residual is above 1e-12:
+            # models with reference points on long lever arms (the robots' couplings) are
+            # ill-conditioned enough, and PARDISO perturbs tiny pivots, that a plain solve
+            # leaves 1e-7 to 1e-6 (solid ATHENA-2: 5.8e-7 at the default mesh).
+            # A step that does not cut the residual tenfold stops it: the rest is rounding.
+            nb = np.maximum(np.linalg.norm(b, axis=0), 1e-300)
+            rel = np.linalg.norm(b - self.K @ x, axis=0) / nb
+            for _ in range(3):
+                if rel.max() <= 1e-12:
+                    break
+                dx = self._direct(b - self.K @ x)
+                new = np.linalg.norm(b - self.K @ (x + dx), axis=0) / nb
+                if new.max() >= 0.1 * rel.max():
+                    if new.max() < rel.max():
+                        x = x + dx
+                    break
+                x, rel = x + dx, new
                 self.info["refinement_steps"] = self.info.get("refinement_steps", 0) + 1
         else:
             x = _amg_solve(self, b, self.info["rtol"] if rtol is None else rtol, maxiter)
