@@ -207,8 +207,9 @@ def generated_case(case: AthenaCase) -> GeneratedCase:
         summary.append(
             (
                 "mesh convergence",
-                f"K∞ {conv['K_extrapolated_N_per_mm']:.4g} N/mm (Richardson, {conv['study']}): "
-                f"this mesh {100 * conv['discretisation_error']:.2f} % from it",
+                f"K∞ {conv['K_extrapolated_N_per_mm']:.4g} N/mm (Richardson, observed order "
+                f"{conv['observed_order']:.2f}, {conv['study']}): this mesh "
+                f"{100 * conv['discretisation_error']:.2f} % from it",
             )
         )
     elif conv is not None:

@@ -141,7 +141,10 @@ def test_solid_run_has_complete_results(solid_run):
     assert set(res["element_type_by_part"].values()) == {"tet10"}
     assert res["equilibrium_error"] < 1e-6 and res["residual"] < 1e-6
     assert res["compliance_budget"]["closure_error"] < 1e-6
-    assert set(res) <= set(RESULT_KEYS)
+    written = json.loads((out / "results.json").read_text())
+    assert set(written) <= set(RESULT_KEYS)
+    conv = written["mesh_convergence"]  # the default mesh is a level of the committed study
+    assert conv["applies"] and conv["this_level"] == 2 and 0 < conv["discretisation_error"] < 0.05
     assert (out / "model.yaml").exists() and (out / "model.inp").exists()
     # issue 8: solid and beam agree on K within 15 %.  The beam model carries the solid's
     # lugs and makes locked joints rigid over their bosses as the solid's kinematic couplings
