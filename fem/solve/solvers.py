@@ -91,11 +91,11 @@ class Factorization:
         t = time.perf_counter()
         if self.method in ("pardiso", "superlu"):
             x = self._direct(b)
-            # Iterative refinement (at most 3 steps) while the residual is above 1e-12:
-            # models with reference points on long lever arms (the robots' couplings) are
-            # ill-conditioned enough, and PARDISO perturbs tiny pivots, that a plain solve
-            # leaves 1e-7 to 1e-6 (solid ATHENA-2: 5.8e-7 at the default mesh).
-            # A step that does not cut the residual tenfold stops it: the rest is rounding.
+            # Iterative refinement (at most 3 steps) while the residual is above 1e-12, for
+            # PARDISO's perturbed tiny pivots.  A step that does not cut the residual tenfold
+            # stops it: the rest is rounding.  Measured on the solid robots it does not help
+            # (ATHENA-2 stays at 5.7e-7: reference points on long lever arms make the matrix
+            # ill-conditioned), so there it costs one extra solve.
             nb = np.maximum(np.linalg.norm(b, axis=0), 1e-300)
             rel = np.linalg.norm(b - self.K @ x, axis=0) / nb
             for _ in range(3):
