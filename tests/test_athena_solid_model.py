@@ -189,9 +189,9 @@ def _null_modes(model, k: int = 3):
 
 @pytest.mark.slow
 @pytest.mark.xfail(
-    reason="open (issue 8): last measured before the guide couplings were completed: besides "
-    "the released motion (λ < 1e-14) a second soft mode at λ ≈ 1e-9, below the 1e-8 "
-    "separation asked here; the beam model passes the same check to 1.4e-9 rad",
+    reason="open (issue 8): besides the released motion (λ < 1e-14) a second soft mode at "
+    "λ ≈ 1e-9 (re-measured 1.07e-9 for q1 with the guide couplings complete, so not them), "
+    "below the 1e-8 separation asked here; the beam model passes the same check to 1.4e-9 rad",
     strict=False,
 )
 @pytest.mark.parametrize("joint", ["q1", "q2", "q3"])
