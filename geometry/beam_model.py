@@ -24,7 +24,6 @@ To solve: ``model = build(data, mesh)`` then :func:`fem.solve.analysis.analyse`.
 from __future__ import annotations
 
 import copy
-import math
 from pathlib import Path
 from typing import Any
 
@@ -101,7 +100,8 @@ def _lug_zones(topo: Topology, spec: StructureSpec):
         vertex of the topology's polyline; zones: ``{(body, vertex index in lines): [joints,
         r_back, r_ahead]}``, the zone's extent in mm of arc length behind and ahead of it.
     """
-    from geometry.solid_model import layout_solids  # no gmsh: the layout is numpy only
+    # no gmsh: the layout is numpy only
+    from geometry.solid_model import _boss_half_extent, layout_solids
 
     lay = layout_solids(topo, spec, spec.solid)
     f = spec.mesh.rigid_zone_factor
@@ -131,8 +131,7 @@ def _lug_zones(topo: Topology, spec: StructureSpec):
                     boss = min(
                         lay.bosses[b.name], key=lambda bo: np.linalg.norm(bo.centre - centre)
                     )
-                    ta = abs(float(t @ boss.axis))
-                    r.append(0.5 * ta * boss.width + boss.radius * math.sqrt(max(0.0, 1 - ta * ta)))
+                    r.append(_boss_half_extent(boss, t))
                 else:  # the block: the guide inside it, or the sliding body that owns it
                     own = [sl for sl in lay.sleeves[b.name] if np.allclose(sl.point, srf.point)]
                     if own:
