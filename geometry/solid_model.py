@@ -71,6 +71,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from athena_common.errors import InputError
 from fem.elements import tet10
 from fem.mesh.topology import MeshData
 from geometry.beam_model import (
@@ -108,12 +109,17 @@ DEFAULTS = SolidParams()
 
 @dataclass(frozen=True)
 class Section:
-    """A body's section in numbers (mm): ``shape`` circle|rect, outer dims, wall or None."""
+    """A body's section in numbers (mm): ``shape`` circle|rect, outer dims, wall or None.
+
+    ``corner``: outer corner radius of a rectangular tube (its inner corners:
+    ``corner - wall``), 0 for sharp corners.
+    """
 
     shape: Literal["circle", "rect"]
     width: float  # along local y (diameter for circles)
     height: float  # along local z (diameter for circles)
     wall: float | None
+    corner: float = 0.0
 
     @property
     def size(self) -> float:
@@ -127,8 +133,12 @@ class Section:
             r = self.width / 2
             ri = r - self.wall if self.wall else 0.0
             return math.pi * (r * r - ri * ri)
-        w, h, t = self.width, self.height, self.wall
-        return w * h - ((w - 2 * t) * (h - 2 * t) if t else 0.0)
+        w, h, t, r = self.width, self.height, self.wall, self.corner
+        out = w * h - (4 - math.pi) * r * r
+        if not t:
+            return out
+        ri = max(r - t, 0.0)
+        return out - ((w - 2 * t) * (h - 2 * t) - (4 - math.pi) * ri * ri)
 
     def extent(self, y: FloatArray, z: FloatArray, a: FloatArray) -> float:
         """Width of the section projected on direction ``a`` (``(3,)`` unit), mm."""
@@ -146,7 +156,9 @@ def _section(spec: dict[str, Any]) -> Section:
         return Section("circle", spec["outer_diameter"], spec["outer_diameter"], spec["wall"])
     if t == "rectangle":
         return Section("rect", spec["width"], spec["height"], None)
-    return Section("rect", spec["width"], spec["height"], spec["wall"])
+    return Section(
+        "rect", spec["width"], spec["height"], spec["wall"], spec.get("corner_radius") or 0.0
+    )
 
 
 def _unit(v: FloatArray) -> FloatArray:
@@ -265,6 +277,25 @@ class SolidLayout:
     mounts: dict[str, tuple[tuple[FloatArray, FloatArray], ...]]
     vertices: dict[str, tuple[int, ...]] = field(default_factory=dict)
     notes: tuple[str, ...] = field(default=())
+    fillet_radius: dict[str, float] = field(default_factory=dict)
+
+    def boss_joints(self, body: str) -> list[str]:
+        """Name of each boss of ``body``: the joints whose bores it carries, '+'-joined."""
+        out = []
+        for bo in self.bosses[body]:
+            names = []
+            for (jn, bn), srf in self.surfaces.items():
+                if bn != body or srf.kind != "bore":
+                    continue
+                d = bo.centre - srf.point
+                t = float(d @ srf.axis)  # the boss centre on the bore's line, inside its span
+                if (
+                    np.linalg.norm(d - t * srf.axis) <= CLOSURE_TOL
+                    and srf.span[0] - CLOSURE_TOL <= t <= srf.span[1] + CLOSURE_TOL
+                ):
+                    names.append(jn)
+            out.append("+".join(sorted(names)) or f"boss@{np.round(bo.centre, 1).tolist()}")
+        return out
 
 
 def _block_length(j: Joint, owner: Body, sec: Section, topo_layout, par: SolidParams) -> float:
@@ -297,6 +328,14 @@ def layout_solids(topo: Topology, spec: StructureSpec, par: SolidParams = DEFAUL
         guide = cand[0]
         owner = j.body_b if guide == j.body_a else j.body_a
         gs, os_ = secs[guide], secs[owner]
+        if gs.corner:
+            role = bodies[guide].role
+            raise InputError(
+                f"{j.name}: the guide {guide!r} has rounded corners (corner_radius "
+                f"{gs.corner:g} mm), but a block's hole is its square profile",
+                f"structure.bodies.{role}.section.corner_radius",
+                "give the guide's section corner_radius: 0 (a ground guide profile)",
+            )
         gf = _frame(j.axis, frames[guide][1])
         L = _block_length(j, bodies[owner], os_, lay, par)
         if gs.shape == "circle":
@@ -647,6 +686,9 @@ def layout_solids(topo: Topology, spec: StructureSpec, par: SolidParams = DEFAUL
         mounts,
         {bn: tuple(int(i) for i in v) for bn, v in vertices.items()},
         tuple(notes),
+        # hollow sections only: on the five-bar's solid bars OCC's blends failed, or left
+        # a shape that broke the next synchronisation ("wire in surface")
+        {bn: par.fillet_ratio * min(c.width, c.height) * bool(c.wall) for bn, c in secs.items()},
     )
 
 
@@ -700,6 +742,29 @@ def _box(F: FloatArray, origin: FloatArray, L: float, W: float, H: float) -> tup
     return (3, t)
 
 
+def _rounded_prism(
+    F: FloatArray, origin: FloatArray, L: float, W: float, H: float, r: float
+) -> tuple[int, int]:
+    """:func:`_box` with the four edges along ``F[0]`` rounded to radius ``r`` (mm).
+
+    The profile (gmsh's rounded rectangle: lines and circle arcs) is extruded along the
+    local z and placed by the rotation sending z to ``F[0]``: planes and cylinders only.
+    """
+    import gmsh
+
+    if r <= 0.0:
+        return _box(F, origin, L, W, H)
+    occ = gmsh.model.occ
+    face = occ.addRectangle(-W / 2, -H / 2, 0.0, W, H, roundedRadius=r)
+    v = next(t for d, t in occ.extrude([(2, face)], 0.0, 0.0, L) if d == 3)
+    occ.remove([(2, face)], recursive=True)
+    axis, angle = _rotation(np.array([F[1], F[2], F[0]]))  # local (x, y, z) -> (y, z, axis)
+    if angle != 0.0:
+        occ.rotate([(3, v)], 0.0, 0.0, 0.0, *map(float, axis), angle)
+    occ.translate([(3, v)], *map(float, origin))
+    return (3, v)
+
+
 def _cyl(p0: FloatArray, d: FloatArray, r: float) -> tuple[int, int]:
     import gmsh
 
@@ -733,6 +798,7 @@ def _sweep(P: FloatArray, orientation: FloatArray, s: Section, core: bool):
         return parts
     t = s.wall if core else 0.0
     W, H = s.width - 2 * t, s.height - 2 * t
+    corner = max(s.corner - t, 0.0)  # the tube's inner corners: outer radius - wall
     # the core pokes out of free ends so that no face of the cut is coplanar with an end
     eps = 1e-2 * s.size if core else 0.0
     for i in range(L.size):
@@ -743,7 +809,7 @@ def _sweep(P: FloatArray, orientation: FloatArray, s: Section, core: bool):
         if s.shape == "circle":
             parts.append(_cyl(p0, F[0] * (L[i] + e0 + e1), W / 2))
         else:
-            parts.append(_box(F, p0, L[i] + e0 + e1, W, H))
+            parts.append(_rounded_prism(F, p0, L[i] + e0 + e1, W, H, corner))
     for i in range(1, L.size):  # knuckles at kinks close the wedge between two pieces
         b = np.cross(d[i - 1], d[i])
         if np.linalg.norm(b) <= 1e-9 * L[i - 1] * L[i]:
@@ -863,8 +929,125 @@ def _untangent(bosses: tuple[Boss, ...]) -> list[Boss]:
     return out
 
 
-def _build_body(b: Body, lay: SolidLayout) -> list[tuple[int, int]]:
-    """The OCC volume(s) of one body: sweep − core, + bosses and sleeves, − bores and holes.
+# A point lies on a boss's surface within this distance (mm): OCC's intersection curves
+# of planes and cylinders are exact or approximated to ~1e-7.
+ON_BOSS_TOL = 1e-3
+# A fillet adds the material of its concave corners (and rounds the odd convex edge
+# where two bosses meet); a result outside these bounds of the body's volume is a
+# failed blend that OCC returned as a solid (seen: the holder lost 23 %).
+FILLET_VOLUME_CHANGE = (-5e-3, 2e-2)
+
+
+def _on_boss(X: FloatArray, bo: Boss, tol: float = ON_BOSS_TOL) -> np.ndarray:
+    """``(n,)`` whether points ``X`` lie on the boss's cylinder or on one of its end discs."""
+    d = X - bo.centre
+    a = d @ bo.axis
+    r = np.linalg.norm(d - np.outer(a, bo.axis), axis=1)
+    cyl = (np.abs(r - bo.radius) < tol) & (np.abs(a) <= bo.width / 2 + tol)
+    end = (np.abs(np.abs(a) - bo.width / 2) < tol) & (r <= bo.radius + tol)
+    return cyl | end
+
+
+def _curve_points(tag: int, n: int = 5) -> FloatArray:
+    """``(n, 3)`` points inside the parameter range of model curve ``tag``."""
+    import gmsh
+
+    lo, hi = gmsh.model.getParametrizationBounds(1, tag)
+    t = np.linspace(lo[0], hi[0], n + 2)[1:-1]
+    return np.asarray(gmsh.model.getValue(1, tag, t)).reshape(-1, 3)
+
+
+def _junctions(v: int, bosses: list[Boss]) -> list[int]:
+    """Curves of volume ``v`` where a face on one of ``bosses`` meets a face that is not.
+
+    These are the edges where a link, block or other boss runs into the boss: the
+    re-entrant corners a designer fillets.  A boss's own edges (its end circles) join two
+    faces of the same boss and are not junctions.  Needs a synchronised model.
+    """
+    import gmsh
+
+    faces = [t for _, t in gmsh.model.getBoundary([(3, v)], oriented=False)]
+    curves_of = {
+        f: [abs(c) for _, c in gmsh.model.getBoundary([(2, f)], oriented=False)] for f in faces
+    }
+    points = {c: _curve_points(c) for cs in curves_of.values() for c in cs}
+    on = {
+        f: {i for i, bo in enumerate(bosses) if all(_on_boss(points[c], bo).all() for c in cs)}
+        for f, cs in curves_of.items()
+    }
+    faces_of: dict[int, list[int]] = {}
+    for f, cs in curves_of.items():
+        for c in cs:
+            faces_of.setdefault(c, []).append(f)
+    out = []
+    for c, fs in faces_of.items():
+        if len(fs) != 2:
+            continue
+        for i, bo in enumerate(bosses):
+            if _on_boss(points[c], bo).all() and ((i in on[fs[0]]) != (i in on[fs[1]])):
+                out.append(c)
+                break
+    return out
+
+
+def _fillet(v: int, bosses: list[Boss], radius: float) -> tuple[int, bool]:
+    """Volume ``v`` with its junctions at ``bosses`` filleted to ``radius``, if OCC can.
+
+    Tried on a copy (a failed fillet deletes its input); the result is kept only if it is
+    one solid whose volume changed within :data:`FILLET_VOLUME_CHANGE`.  Returns (volume,
+    filleted).
+    """
+    import gmsh
+
+    occ = gmsh.model.occ
+    cp = occ.copy([(3, v)])[0][1]
+    out: list[tuple[int, int]] = []
+    try:
+        occ.synchronize()
+        curves = _junctions(cp, bosses)
+        if curves:
+            out = occ.fillet([cp], curves, [radius], removeVolume=True)
+    except Exception:  # gmsh raises a bare Exception: "Could not compute fillet"
+        out = []
+    solids = [t for d, t in out if d == 3]
+    if len(solids) == 1:
+        change = occ.getMass(3, solids[0]) / occ.getMass(3, v) - 1.0
+        if FILLET_VOLUME_CHANGE[0] <= change <= FILLET_VOLUME_CHANGE[1]:
+            occ.remove([(3, v)], recursive=True)
+            return solids[0], True
+    leftovers = [(3, t) for t in (cp, *solids) if (3, t) in occ.getEntities(3)]
+    occ.remove(leftovers, recursive=True)
+    return v, False
+
+
+def _fillets(v: int, bosses: list[Boss], radius: float) -> tuple[int, list[float]]:
+    """Fillet every boss junction of volume ``v``: all at once, else boss by boss, at
+    ``radius`` and then at half of it where OCC cannot blend the full one.
+
+    Returns the volume and the radius each boss got (0: none, its corner stays sharp).
+    """
+    if radius <= 0.0 or not bosses:
+        return v, [0.0] * len(bosses)
+    v, ok = _fillet(v, bosses, radius)
+    if ok:
+        return v, [radius] * len(bosses)
+    got = []
+    for bo in bosses:
+        for r in (radius, radius / 2):
+            v, ok = _fillet(v, [bo], r)
+            if ok:
+                got.append(r)
+                break
+        else:
+            got.append(0.0)
+    return v, got
+
+
+def _build_body(
+    b: Body, lay: SolidLayout, fillet_radius: float = 0.0
+) -> tuple[list[tuple[int, int]], list[float]]:
+    """The OCC volume(s) of one body: sweep − core, + bosses and sleeves, − bores and holes,
+    then fillets at the bosses; and the fillet radius each boss got (:func:`_fillets`).
 
     The core of a hollow body is cut back where a boss or block meets it (:func:`_plugs`);
     bosses are kept off tangency with each other's end planes (:func:`_untangent`).
@@ -881,8 +1064,15 @@ def _build_body(b: Body, lay: SolidLayout) -> list[tuple[int, int]]:
     adds += [_sleeve_solid(sl, sl.outer) for sl in sleeves]
     cuts = [_boss_solid(bo, bo.bore) for bo in bosses]
     cuts += [_sleeve_solid(sl, sl.hole) for sl in sleeves]
-    body = _fuse(body + adds)
-    return _cut(body, cuts)
+    body = _cut(_fuse(body + adds), cuts)
+    got = [0.0] * len(bosses)
+    solids = [t for d, t in body if d == 3]
+    # last, on the finished solid: a blend OCC accepts but that breaks a later boolean
+    # (rcm_arm_4's bore cut came out empty) is then never kept
+    if fillet_radius > 0.0 and len(solids) == 1 and bosses:
+        v, got = _fillets(solids[0], bosses, fillet_radius)
+        body = [(3, v)]
+    return body, got
 
 
 def _split_at_guides(v: int, sleeves: list[Sleeve]) -> list[int]:
@@ -914,11 +1104,15 @@ def _split_at_guides(v: int, sleeves: list[Sleeve]) -> list[int]:
     return sorted(mine)
 
 
-def build_occ(topo: Topology, lay: SolidLayout) -> dict[str, list[int]]:
+def build_occ(
+    topo: Topology, lay: SolidLayout, fillets: dict[str, dict[str, float]] | None = None
+) -> dict[str, list[int]]:
     """Build every body in the current gmsh model; ``{body: volume tags}`` (synchronised).
 
     A body is one volume, or several conforming pieces of one continuum where a guide is
-    cut at the ends of the blocks that run on it (:func:`_split_at_guides`).
+    cut at the ends of the blocks that run on it (:func:`_split_at_guides`).  Its boss
+    junctions are filleted to ``lay.fillet_radius[body]``; ``fillets``, if given, receives
+    ``{body: {boss (its joints): radius got, mm}}`` (0: OCC could not blend it).
 
     Raises:
         ValueError: a body came out as several disconnected volumes (a boss not touching
@@ -933,7 +1127,10 @@ def build_occ(topo: Topology, lay: SolidLayout) -> dict[str, list[int]]:
             guided.setdefault(sl.guide, []).append(sl)
     vols = {}
     for b in topo.bodies:  # one pass per body (~20); OCC does the work inside
-        out = [t for d, t in _build_body(b, lay) if d == 3]
+        made, got = _build_body(b, lay, lay.fillet_radius.get(b.name, 0.0))
+        out = [t for d, t in made if d == 3]
+        if fillets is not None and got:
+            fillets[b.name] = dict(zip(lay.boss_joints(b.name), got, strict=True))
         mass = np.array([occ.getMass(3, t) for t in out])
         # Booleans of a tilted chord box against a bore of the same width leave slivers of
         # ~1e-6 of the body at the bore's rim; drop them (they would mesh as junk).
@@ -1143,6 +1340,14 @@ def _inverted(tag: int) -> int:
     return int(np.count_nonzero(np.asarray(q) <= 0.0))
 
 
+class BodyMeshError(RuntimeError):
+    """gmsh could not mesh one body (``body``)."""
+
+    def __init__(self, body: str, message: str) -> None:
+        super().__init__(message)
+        self.body = body
+
+
 def _generate(vols: dict[str, list[int]]) -> None:
     """Surface then volume mesh of every body, retrying what fails (see ``SURFACE_ALGORITHMS``).
 
@@ -1170,9 +1375,10 @@ def _generate(vols: dict[str, list[int]]) -> None:
         for f in faces:
             level[f] += 1
             if level[f] >= len(SURFACE_ALGORITHMS):
-                raise RuntimeError(
+                raise BodyMeshError(
+                    owner[f],
                     f"gmsh could not mesh body {owner[f]!r} (surface {f}) with any surface "
-                    f"algorithm {SURFACE_ALGORITHMS}: {why}"
+                    f"algorithm {SURFACE_ALGORITHMS}: {why}",
                 )
             mesh.setAlgorithm(2, f, SURFACE_ALGORITHMS[level[f]])
 
@@ -1199,24 +1405,54 @@ def _generate(vols: dict[str, list[int]]) -> None:
             _logged(lambda bad=bad: mesh.optimize("HighOrder", dimTags=[(3, t) for t in bad]))
             n = sum(_inverted(t) for t in bad)
             if n:
-                raise RuntimeError(f"{n} TET10 of body {bn!r} stay inverted after optimisation")
+                raise BodyMeshError(bn, f"{n} TET10 of body {bn!r} stay inverted after optimising")
 
 
-def mesh_solids(topo: Topology, lay: SolidLayout, par: SolidParams = DEFAULTS) -> MeshData:
+def mesh_solids(
+    topo: Topology,
+    lay: SolidLayout,
+    par: SolidParams = DEFAULTS,
+    fillets: dict[str, dict[str, float]] | None = None,
+) -> MeshData:
     """TET10 mesh of every body (one cell set each), one meshing thread (deterministic).
 
+    ``fillets`` receives what :func:`build_occ` says of them; a body whose fillets gmsh
+    cannot mesh is meshed without them (reported with radius 0).
+
     Element size: ``lay.sizes[body]`` on every point of the body, and at most
-    2π r / :func:`_curvature_elements` on a face of curvature radius r.
+    2π r / :func:`_curvature_elements` on a face of curvature radius r (fillets too).
 
     Raises:
         RuntimeError: gmsh could not mesh a body (:func:`_generate`).
     """
+    unfilleted: set[str] = set()
+    while True:
+        # a body whose fillets gmsh cannot mesh is rebuilt without them (the coupler's
+        # 1.5 mm blends at its box corners: "overlapping facets"), once per body
+        radii = {bn: 0.0 if bn in unfilleted else r for bn, r in lay.fillet_radius.items()}
+        got: dict[str, dict[str, float]] = {}
+        try:
+            mesh = _mesh_once(topo, replace(lay, fillet_radius=radii), par, got)
+        except BodyMeshError as e:
+            if e.body in unfilleted or not any(got.get(e.body, {}).values()):
+                raise
+            unfilleted.add(e.body)
+            continue
+        if fillets is not None:
+            fillets.update(got)
+        return mesh
+
+
+def _mesh_once(
+    topo: Topology, lay: SolidLayout, par: SolidParams, fillets: dict[str, dict[str, float]]
+) -> MeshData:
+    """One attempt of :func:`mesh_solids` at the fillet radii of ``lay``."""
     import gmsh
 
     from fem.mesh.gmsh import mesh_from_gmsh_model, session
 
     with session("athena-solid", threads=1):
-        vols = build_occ(topo, lay)
+        vols = build_occ(topo, lay, fillets)
         for bn, v in vols.items():
             dt = [(3, t) for t in v]
             pts = gmsh.model.getBoundary(dt, combined=False, oriented=False, recursive=True)
@@ -1242,10 +1478,15 @@ def solid_case_of(
     params: SolidParams = DEFAULTS,
     layout: SolidLayout | None = None,
     mesh: MeshData | None = None,
+    fillets: dict[str, dict[str, float]] | None = None,
 ) -> tuple[dict[str, Any], MeshData]:
-    """:func:`solid_case` from an already built topology (and optionally layout / mesh)."""
+    """:func:`solid_case` from an already built topology (and optionally layout / mesh).
+
+    ``fillets`` receives the fillet radius every boss got (:func:`build_occ`) when the mesh
+    is made here.
+    """
     lay = layout or layout_solids(topo, spec, params)
-    m = mesh or mesh_solids(topo, lay, params)
+    m = mesh or mesh_solids(topo, lay, params, fillets)
     X = m.points
     node_sets = dict(m.node_sets)
     facet_sets = dict(m.facet_sets)

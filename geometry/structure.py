@@ -148,6 +148,21 @@ def mesh_convergence(case: AthenaCase, fingerprint: str) -> dict[str, Any] | Non
     return out
 
 
+def _fillet_summary(fillets: dict[str, dict[str, float]], ratio: float) -> str:
+    """One line: how many boss junctions got their fillet, and the bodies that did not."""
+    if ratio <= 0:
+        return "none (structure.solid.fillet_ratio 0): every boss junction is a sharp corner"
+    got = [(bn, r) for bn, bosses in fillets.items() for r in bosses.values()]
+    done = sum(r > 0 for _, r in got)
+    sharp = sorted({bn for bn, r in got if r <= 0})
+    line = f"{done} of {len(got)} boss junctions filleted ({ratio:g} x the section)"
+    if sharp:
+        line += (
+            f"; sharp (OCC could not blend them, peaks there are corner values): {', '.join(sharp)}"
+        )
+    return line
+
+
 def generated_case(case: AthenaCase) -> GeneratedCase:
     """The generic case of a validated robot case (its ``structure`` section decides how)."""
     spec = case.structure
@@ -155,7 +170,8 @@ def generated_case(case: AthenaCase) -> GeneratedCase:
     if spec.fidelity == "solid":
         from geometry.solid_model import solid_case_of  # gmsh: only when asked for
 
-        data, mesh = solid_case_of(topo, spec, name=case.name, params=spec.solid)
+        fillets: dict[str, dict[str, float]] = {}
+        data, mesh = solid_case_of(topo, spec, name=case.name, params=spec.solid, fillets=fillets)
     else:
         data, mesh = beam_case_of(topo, spec, name=case.name)
     data["solver"] = spec.solver.model_dump()
@@ -194,6 +210,8 @@ def generated_case(case: AthenaCase) -> GeneratedCase:
         "analysis_note": LINEAR_NOTE,
         "model_fingerprint": model_fingerprint(case),
     }
+    if spec.fidelity == "solid":
+        results["fillet_radius_by_part_mm"] = fillets
     conv = mesh_convergence(case, results["model_fingerprint"])
     if conv is not None:
         results["mesh_convergence"] = conv
@@ -203,6 +221,8 @@ def generated_case(case: AthenaCase) -> GeneratedCase:
         ("note", LINEAR_NOTE),
         ("note", ASSUMPTIONS),
     ]
+    if spec.fidelity == "solid":
+        summary.append(("fillets", _fillet_summary(fillets, spec.solid.fillet_ratio)))
     if conv is not None and "discretisation_error" in conv:
         summary.append(
             (

@@ -96,6 +96,13 @@ class HollowRectangleSection(_Strict):
     width: Pos = Field(description="outer width (local z), mm")
     height: Pos = Field(description="outer height (local y), mm")
     wall: Pos = Field(description="wall thickness, mm")
+    corner_radius: float = Field(
+        0.0,
+        ge=0,
+        description="outer corner radius, mm (inner: this - wall); 0: sharp, a machined box. "
+        "Rounded corners (e.g. 2 x wall, a cold-formed tube) are resolved with 8 elements "
+        "per 2π along the whole body: about 2 x the nodes of a link",
+    )
 
 
 SectionSpec = Annotated[
@@ -248,6 +255,13 @@ class SolidMeshSpec(_Strict):
     )
     block_per_size: Pos = Field(
         2.0, description="block length of a sliding joint with no layout field, per section size"
+    )
+    fillet_ratio: float = Field(
+        0.075,
+        ge=0,
+        description="fillet radius where the body runs into one of its pin bosses, per its "
+        "smaller section dimension (0.075: 1.5 mm on a 20 mm link; halved where OCC cannot "
+        "blend that); hollow sections only, solid bars keep sharp corners; 0: none",
     )
     select_tol: Pos = Field(
         1e-3, description="tolerance of the coupled-surface selection, per element size"

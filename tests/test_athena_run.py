@@ -146,6 +146,10 @@ def test_solid_run_has_complete_results(solid_run):
     conv = written["mesh_convergence"]  # the default mesh is a level of the committed study
     assert conv["applies"] and conv["this_level"] == 2 and 0 < conv["discretisation_error"] < 0.05
     assert (out / "model.yaml").exists() and (out / "model.inp").exists()
+    # the links l1, l3 carry fillets at both bosses: 0.075 x their 20 mm section
+    fillets = written["fillet_radius_by_part_mm"]
+    for body in ("l1_1", "l1_2", "l3_1", "l3_2"):
+        assert list(fillets[body].values()) == pytest.approx([1.5, 1.5], abs=1e-12), body
     # issue 8: solid and beam agree on K within 15 %.  The beam model carries the solid's
     # lugs and makes locked joints rigid over their bosses as the solid's kinematic couplings
     # do (structure.mesh.joints: lugs); measured: ATHENA-1 beam −8.6 %, ATHENA-2 +5.8 %

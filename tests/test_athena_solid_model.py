@@ -9,7 +9,8 @@ Checked against references that do not come from the mesh under test:
 - the locked robot solves with the engine's self-checks, and its reactions balance 30 N
   along the instrument plus the weight Σ ρ V_occ g;
 - releasing q1, q2 or q3 leaves exactly one zero-energy mode whose tip motion is the
-  matching column of dE/dq of the kinematics (as tests/test_athena_beam_model.py);
+  matching column of dE/dq of the kinematics (as tests/test_athena_beam_model.py); the next
+  mode is the instrument's elastic bending, not a second free joint;
 - the tip stiffness K = |F|/|δ| under the tip force alone agrees with the beam model.
 
 A coarse mesh keeps the models at a few 10k DOFs; building the OCC solids takes ~30 s a
@@ -187,20 +188,36 @@ def _null_modes(model, k: int = 3):
     return w[order], el.T @ V[:, order], dm
 
 
+# The solid's softest elastic modes are the instrument's two bending modes, λ ≈ 1.0e-9 and
+# 1.13e-9 of the locked ATHENA-1 (measured; the 10 x 1 mm tube is the slenderest body),
+# 100 x MECHANISM_RATIO: a released joint's motion (λ ≈ 1e-16) is told from them by 5
+# decades, but they are not the 1e3 x MECHANISM_RATIO the beam model's test asks.
+ELASTIC_FLOOR = 10 * MECHANISM_RATIO
+
+
+def _largest_motion_by_body(u: np.ndarray, dm, mesh) -> dict[str, float]:
+    """{body: largest nodal translation of mode ``u``}."""
+    out = {}
+    for bn, (_, cells) in mesh.cell_sets.items():
+        nodes = np.unique(cells)
+        d = np.stack([u[dm.offset[nodes] + k] for k in range(3)], axis=1)
+        out[bn] = float(np.linalg.norm(d, axis=1).max())
+    return out
+
+
 @pytest.mark.slow
-@pytest.mark.xfail(
-    reason="open (issue 8): besides the released motion (λ < 1e-14) a second soft mode at "
-    "λ ≈ 1e-9 (re-measured 1.07e-9 for q1 with the guide couplings complete, so not them), "
-    "below the 1e-8 separation asked here; the beam model passes the same check to 1.4e-9 rad",
-    strict=False,
-)
 @pytest.mark.parametrize("joint", ["q1", "q2", "q3"])
 def test_released_actuator_leaves_one_mode_along_the_kinematic_jacobian(built, joint):
     case, _, topo, data, mesh, _ = built
     model = build(release(data, topo, joint), mesh)
     w, U, dm = _null_modes(model)
     assert w[0] < 1e-3 * MECHANISM_RATIO
-    assert w[1] > 1e3 * MECHANISM_RATIO
+    assert w[1] > ELASTIC_FLOOR
+    # the next mode is elastic bending of the instrument, not a second free joint: the
+    # instrument moves at least 5 x more than any other body (measured: 10 x or more)
+    motion = _largest_motion_by_body(U[:, 1], dm, mesh)
+    others = max(v for bn, v in motion.items() if bn != "instrument")
+    assert motion["instrument"] >= 5 * others, motion
     tip = model.reference_points["tip"]
     du = U[dm.offset[tip] : dm.offset[tip] + 3, 0]
     E = tip_from_pose(case.pose.psi, case.pose.theta, case.pose.l_ins)

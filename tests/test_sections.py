@@ -104,6 +104,67 @@ def test_hollow_rectangle_hand_values() -> None:
     assert s.shear_factor_z == pytest.approx(q * s.A / (s.Iy * 2 * t), rel=EXACT)
 
 
+def _rounded_outline(b: float, h: float, r: float, n: int = 20000) -> np.ndarray:
+    """``(m, 2)`` counter-clockwise polygon of a b x h rectangle with corners of radius r."""
+    t = np.linspace(0.0, np.pi / 2, n // 4)
+    pts = []
+    for k, (sy, sz) in enumerate(((1, 1), (-1, 1), (-1, -1), (1, -1))):
+        a = t + k * np.pi / 2
+        pts.append(
+            np.column_stack([sy * (b / 2 - r) + r * np.cos(a), sz * (h / 2 - r) + r * np.sin(a)])
+        )
+    return np.vstack(pts)
+
+
+def _polygon_moments(P: np.ndarray, above: bool = False) -> tuple[float, float, float, float]:
+    """(A, ∫z² dA, ∫y² dA, ∫z dA) of polygon P by Green's theorem; ``above``: z >= 0 only."""
+    if above:  # clip to z >= 0 (the outline is convex): keep points above, add the cut chord
+        P = P[P[:, 1] >= 0.0]
+        P = np.vstack([P, [[P[-1, 0], 0.0], [P[0, 0], 0.0]]])
+    y, z = P.T
+    y1, z1 = np.roll(y, -1), np.roll(z, -1)
+    c = y * z1 - y1 * z
+    return (
+        0.5 * c.sum(),
+        (c * (z * z + z * z1 + z1 * z1)).sum() / 12.0,
+        (c * (y * y + y * y1 + y1 * y1)).sum() / 12.0,
+        (c * (z + z1)).sum() / 6.0,
+    )
+
+
+def test_hollow_rectangle_with_rounded_corners_against_polygon_integration() -> None:
+    # Reference: the outline traced as a 20000-gon and integrated by Green's theorem; the
+    # polygon misses (1/2) r² dθ³/12 per segment, a relative error below 1e-7 here.
+    w, h, t, r = 30.0, 20.0, 3.0, 6.0
+    s = sections.hollow_rectangle(w, h, t, corner_radius=r)
+    outer, inner = _rounded_outline(w, h, r), _rounded_outline(w - 2 * t, h - 2 * t, r - t)
+    (ao, iyo, izo, _), (ai, iyi, izi, _) = _polygon_moments(outer), _polygon_moments(inner)
+    assert s.A == pytest.approx(ao - ai, rel=1e-6)
+    assert s.Iy == pytest.approx(iyo - iyi, rel=1e-6)
+    assert s.Iz == pytest.approx(izo - izi, rel=1e-6)
+    # first moment of the half above the y axis: the shear-stress factor V Q / (I 2t)
+    qo, qi = _polygon_moments(outer, above=True)[3], _polygon_moments(inner, above=True)[3]
+    assert s.shear_factor_z == pytest.approx((qo - qi) * s.A / (s.Iy * 2 * t), rel=1e-6)
+    # Bredt on the rounded mid-line (radius r - t/2): A_m and perimeter by the polygon
+    mid = _rounded_outline(w - t, h - t, r - t / 2)
+    am = _polygon_moments(mid)[0]
+    perimeter = np.linalg.norm(np.diff(np.vstack([mid, mid[:1]]), axis=0), axis=1).sum()
+    assert s.J == pytest.approx(4 * am**2 * t / perimeter, rel=1e-6)
+    # stress points on the outline, and as far out as its corners' arcs reach
+    assert np.all(np.abs(s.fibres) <= [w / 2 + 1e-12, h / 2 + 1e-12])
+    assert np.max(s.fibres @ [1 / w, 1 / h]) == pytest.approx(
+        np.max(outer @ [1 / w, 1 / h]), rel=1e-3
+    )
+    # a sharp corner is the plain box
+    s0 = sections.hollow_rectangle(w, h, t, corner_radius=0.0)
+    assert s0.A == pytest.approx(w * h - (w - 2 * t) * (h - 2 * t), rel=EXACT)
+
+
+def test_hollow_rectangle_corner_radius_out_of_range_is_an_input_error() -> None:
+    with pytest.raises(InputError, match="corner_radius"):
+        sections.hollow_rectangle(30.0, 20.0, 3.0, corner_radius=11.0)
+
+
 def test_thin_box_cowper_limit_is_two_webs() -> None:
     # Cowper's thin-walled box with vanishing flanges (b -> 0) is the rectangle value.
     nu = 0.3

@@ -287,16 +287,66 @@ def _cowper_thin_i(b: float, h: float, t_flange: float, t_web: float, nu: float)
     return num / den
 
 
+def _rounded_rectangle(b: float, h: float, r: float) -> tuple[float, float, float, float]:
+    """``(A, I about the axis parallel to b, Q of the half above it, its area)`` of a solid
+    ``b`` x ``h`` rectangle with corners rounded to radius ``r`` (mm).
+
+    Each corner loses a spandrel (the r x r square minus the quarter disc) of area
+    ``a = (1 - π/4) r²``, centroid ``c = r (10 - 3π)/(12 - 3π)`` in from both edges and
+    second moment ``(1 - 5π/16) r⁴`` about either edge (integrated in polar coordinates
+    about the disc's centre); the parallel-axis theorem moves it to the section's axis.
+    """
+    a = (1.0 - math.pi / 4.0) * r * r
+    c = r * (10.0 - 3.0 * math.pi) / (12.0 - 3.0 * math.pi)
+    i_edge = (1.0 - 5.0 * math.pi / 16.0) * r**4
+    y = h / 2.0
+    # ∫ (h/2 - η)² dA over a spandrel, η its distance in from the edge
+    i_corner = y * y * a - 2.0 * y * a * c + i_edge
+    area = b * h - 4.0 * a
+    inertia = b * h**3 / 12.0 - 4.0 * i_corner
+    half_area = b * y - 2.0 * a
+    q = b * y * y / 2.0 - 2.0 * a * (y - c)
+    return area, inertia, q, half_area
+
+
+def _rounded_box_fibres(half_y: float, half_z: float, r: float) -> np.ndarray:
+    """Corners of the box, or where they are rounded, 9 points on each corner arc.
+
+    The bending stress is linear over the section, so its peak lies on the convex hull:
+    on a rounded corner between the arc's end points; 9 points bound the error of the
+    chord by (1 - cos(π/32)) r, under 0.5 % of r.
+    """
+    if r <= 0.0:
+        return _box_fibres(half_y, half_z)
+    pts = []
+    for sy, sz in ((1, 1), (-1, 1), (-1, -1), (1, -1)):
+        t = np.linspace(0.0, np.pi / 2.0, 9)
+        cy, cz = half_y - r, half_z - r
+        pts.append(np.column_stack([sy * (cy + r * np.cos(t)), sz * (cz + r * np.sin(t))]))
+    return np.vstack(pts)
+
+
 def hollow_rectangle(
-    width: float, height: float, wall: float, nu: float = 0.3, *, where: str = ""
+    width: float,
+    height: float,
+    wall: float,
+    nu: float = 0.3,
+    corner_radius: float = 0.0,
+    *,
+    where: str = "",
 ) -> Section:
     """Rectangular hollow section (box) of uniform ``wall`` (mm), outer ``width`` x ``height``.
 
-    ``A``, ``Iy``, ``Iz`` exact (outer minus inner rectangle). Torsion from
-    Bredt's thin-walled formula on the wall mid-line,
-    ``J = 4 A_m² t / perimeter_m``, ``tau = T/(2 A_m t)`` (Roark Table 10.7 case
-    16; over-estimates J of thick walls by O(t/b)). Shear areas from Cowper's
-    thin-walled box; peak shear stress ``V Q/(I 2t)`` at the neutral axis.
+    ``corner_radius`` is the outer corner radius (0: sharp); the inner corners are rounded
+    to ``corner_radius - wall`` (sharp if that is not positive), as in a cold-formed tube
+    (EN 10219-2 gives 2 ``wall`` outside for walls up to 6 mm).
+
+    ``A``, ``Iy``, ``Iz`` exact (outer minus inner rounded rectangle,
+    :func:`_rounded_rectangle`). Torsion from Bredt's thin-walled formula on the wall
+    mid-line (corner radius ``corner_radius - wall/2``), ``J = 4 A_m² t / perimeter_m``,
+    ``tau = T/(2 A_m t)`` (Roark Table 10.7 case 16; over-estimates J of thick walls by
+    O(t/b)). Shear areas from Cowper's thin-walled box (sharp mid-line); peak shear stress
+    ``V Q/(I 2t)`` at the neutral axis.
     """
     _check_positive(where, width=width, height=height, wall=wall)
     _check_nu(nu, where)
@@ -306,16 +356,30 @@ def hollow_rectangle(
             where,
             "use a wall less than half the smaller outer dimension, or a 'rectangle'",
         )
+    if not 0.0 <= corner_radius <= 0.5 * min(width, height):
+        raise InputError(
+            f"hollow_rectangle corner_radius {corner_radius} mm is outside [0, half the smaller "
+            f"outer dimension {0.5 * min(width, height)} mm]",
+            where,
+            "give the tube's outer corner radius, e.g. 2 x wall for a cold-formed tube",
+        )
+    ro, ri = corner_radius, max(corner_radius - wall, 0.0)
     wi, hi = width - 2.0 * wall, height - 2.0 * wall
-    area = width * height - wi * hi
-    iy = (width * height**3 - wi * hi**3) / 12.0
-    iz = (height * width**3 - hi * wi**3) / 12.0
+    ao, iyo, qzo, _ = _rounded_rectangle(width, height, ro)
+    ai, iyi, qzi, _ = _rounded_rectangle(wi, hi, ri)
+    _, izo, qyo, _ = _rounded_rectangle(height, width, ro)
+    _, izi, qyi, _ = _rounded_rectangle(hi, wi, ri)
+    area, iy, iz = ao - ai, iyo - iyi, izo - izi
     bm, hm = width - wall, height - wall
-    area_m = bm * hm
-    j = 4.0 * area_m**2 * wall / (2.0 * (bm + hm))
+    rm = max(corner_radius - wall / 2.0, 0.0)
+    area_m = bm * hm - (4.0 - math.pi) * rm * rm
+    perimeter_m = 2.0 * (bm + hm) - (8.0 - 2.0 * math.pi) * rm
+    j = 4.0 * area_m**2 * wall / perimeter_m
     # First moments of the half section above / beside the neutral axis.
-    qz = (width * height**2 - wi * hi**2) / 8.0
-    qy = (height * width**2 - hi * wi**2) / 8.0
+    qz, qy = qzo - qzi, qyo - qyi
+    dims = {"width": float(width), "height": float(height), "wall": float(wall)}
+    if corner_radius:
+        dims["corner_radius"] = float(corner_radius)
     return Section(
         kind="hollow_rectangle",
         A=area,
@@ -324,11 +388,11 @@ def hollow_rectangle(
         J=j,
         Avy=_cowper_thin_box(hm, bm, wall, wall, nu) * area,
         Avz=_cowper_thin_box(bm, hm, wall, wall, nu) * area,
-        fibres=_box_fibres(width / 2.0, height / 2.0),
+        fibres=_rounded_box_fibres(width / 2.0, height / 2.0, ro),
         torsion_radius=j / (2.0 * area_m * wall),
         shear_factor_y=qy * area / (iz * 2.0 * wall),
         shear_factor_z=qz * area / (iy * 2.0 * wall),
-        dims={"width": float(width), "height": float(height), "wall": float(wall)},
+        dims=dims,
     )
 
 

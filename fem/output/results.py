@@ -104,6 +104,11 @@ RESULT_KEYS: dict[str, tuple[str, str]] = {
     "assumptions": ("", "what the generated model assumes (a reader must see it)"),
     "analysis_note": ("", "how this analysis differs from the reference's"),
     "model_fingerprint": ("", "sha256 of the generated model's inputs (studies match runs by it)"),
+    "fillet_radius_by_part_mm": (
+        "mm",
+        "solid models: {part: {boss (its joints): fillet radius where links and blocks run "
+        "into it}}; 0 where the CAD kernel could not blend it (a sharp corner)",
+    ),
     "mesh_convergence": (
         "N/mm",
         "the case's mesh-convergence study: {study, parameter, levels, applies, this_level, "
