@@ -63,6 +63,8 @@ structure:        # the structural model (paper section 3); docs/athena-model.md
   joints: {}      # bearing / drive stiffness per joint, e.g. {q3: {stiffness: {ux: 2.0e4}}}; default rigid (as the paper)
   frame: {support: joints}   # every frame joint clamped: the paper's fixed frame (section 3)
   load: {tip_force: 30, gravity: [0, 0, -9810]}   # paper section 3: 30 N along the instrument, 1 g (Z up: assumption)
+  solver: {method: pardiso}   # direct: the estimate of 'auto' (~20 GB at 570k DOFs) overstates the
+                              # measured 7.2 GiB peak, and AMG-CG did not converge in 10 min on these models
   mesh: {element_length: 30, joints: lugs}         # beam fidelity: element length, mm; joints at the solid's lugs
   solid:           # TET10 mesh; bores, bosses: docs/case-file.md
     size: 14       # largest TET10 edge, mm: ~355k DOFs a robot

@@ -15,9 +15,10 @@ assume a constant refinement ratio:
     K(h) = K∞ + C h^p,   (K1 − K2) / (K2 − K3) = (h1^p − h2^p) / (h2^p − h3^p)  → p, C, K∞,
 
 so the remaining discretisation error of a level is |K − K∞| / |K∞|.  Per part the von
-Mises peak is classified: *converging* when its successive changes shrink and the last is
-small, *grows with refinement* when it keeps rising at a rate that does not shrink — the
-signature of a re-entrant corner (a stress singularity), where the peak means nothing.
+Mises peak is classified by its log-log rate against h (:func:`classify_peak`):
+*converging* when the rate falls and the last change is small, *grows with refinement*
+when it keeps rising at least like h^-0.2 — the signature of a re-entrant corner (a stress
+singularity, h^-0.46 at a 90° edge), where the peak means nothing.
 Writes ``reports/<case>-convergence/results.json`` and ``convergence.png``.
 """
 
@@ -69,15 +70,35 @@ def richardson(h: np.ndarray, k: np.ndarray) -> dict[str, float]:
     return {"order": float(p), "limit": float(k_inf), "C": float(C)}
 
 
-def classify_peak(values: list[float]) -> str:
-    """'converging', 'grows with refinement' (a singular corner) or 'unclear'."""
+# A peak that rises at least like h^-0.2 at every refinement is taken for a singular
+# corner: at a 90° re-entrant edge linear elasticity gives σ ∝ r^(λ-1) with λ = 0.5445
+# (Williams 1952), so a finite-element peak there grows like h^-0.46; a peak bounded by a
+# fillet or a smooth field has a log-log slope that falls to zero.
+SINGULAR_SLOPE = 0.2
+
+
+def classify_peak(values: list[float], h: list[float] | None = None) -> str:
+    """'converging', 'grows with refinement' (a singular corner) or 'unclear'.
+
+    ``values`` coarse to fine at element sizes ``h`` (default: halving).  The rate is the
+    log-log slope s = Δ ln σ / Δ ln h of each step, so uneven steps compare fairly:
+    converging when |s| falls and the last change is under 5 %, or when |s| stays under
+    :data:`SINGULAR_SLOPE` with a last change under 2 %; growing when σ rises at every step
+    with s ≤ -:data:`SINGULAR_SLOPE` at the last.
+    """
     v = np.asarray(values, float)
-    if v.size < 3 or not np.all(np.isfinite(v)) or v[-1] == 0:
+    if v.size < 3 or not np.all(np.isfinite(v)) or np.any(v <= 0):
         return "unclear"
-    d = np.diff(v)
-    if abs(d[-1]) < abs(d[-2]) and abs(d[-1]) / abs(v[-1]) < 0.05:
+    hh = np.asarray(h, float) if h is not None else 2.0 ** -np.arange(v.size, dtype=float)
+    if hh.shape != v.shape or np.any(np.diff(hh) >= 0):
+        raise ValueError("element sizes must be given coarse to fine, one per value")
+    slope = np.diff(np.log(v)) / np.diff(np.log(hh))
+    last = abs(v[-1] - v[-2]) / v[-1]
+    if (abs(slope[-1]) < abs(slope[-2]) and last < 0.05) or (
+        np.all(np.abs(slope[-2:]) < SINGULAR_SLOPE) and last < 0.02
+    ):
         return "converging"
-    if np.all(d > 0) and d[-1] / v[-2] >= 0.5 * d[-2] / v[-3]:
+    if np.all(np.diff(v) > 0) and slope[-1] <= -SINGULAR_SLOPE:
         return "grows with refinement"
     return "unclear"
 
@@ -150,7 +171,10 @@ def summarise(head: dict[str, Any], levels: list[dict[str, Any]]) -> dict[str, A
         out["richardson"] = {"error": str(exc)}
     parts = levels[0]["von_mises_peak_by_part_MPa"]
     out["von_mises_peak_behaviour"] = {
-        name: classify_peak([lv["von_mises_peak_by_part_MPa"][name] for lv in levels])
+        name: classify_peak(
+            [lv["von_mises_peak_by_part_MPa"][name] for lv in levels],
+            [lv["relative_size"] for lv in levels],
+        )
         for name in parts
     }
     return out

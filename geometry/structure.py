@@ -136,7 +136,10 @@ def mesh_convergence(case: AthenaCase, fingerprint: str) -> dict[str, Any] | Non
     if not mine:
         out["reason"] = "no level of the study is this model (fingerprints differ)"
         return out
-    out["this_level"] = mine[0]
+    out["this_level"] = i = mine[0]
+    if i > 0:  # the error scale when Richardson has no credible estimate
+        k0, k1 = levels[i - 1]["K_N_per_mm"], levels[i]["K_N_per_mm"]
+        out["last_change"] = abs(k1 - k0) / abs(k1)
     rich = study.get("richardson", {})
     if "limit" in rich:
         out["K_extrapolated_N_per_mm"] = rich["limit"]
@@ -233,7 +236,10 @@ def generated_case(case: AthenaCase) -> GeneratedCase:
             )
         )
     elif conv is not None:
-        summary.append(("mesh convergence", conv.get("reason") or conv.get("richardson", "")))
+        why = conv.get("reason") or f"no Richardson estimate: {conv.get('richardson', '')}"
+        if "last_change" in conv:
+            why += f"; K changed {100 * conv['last_change']:.2f} % from the coarser level"
+        summary.append(("mesh convergence", why))
     return GeneratedCase(data, mesh, results=results, summary=summary)
 
 

@@ -37,6 +37,18 @@ def test_peak_classification():
     h = np.array([4.0, 2.0, 1.0])
     assert classify_peak(list(100 + h**2)) == "converging"
     assert classify_peak(list(100 * h**-0.45)) == "grows with refinement"
+    # uneven steps (a small one, then a large one): the rate per log h decides, not the raw
+    # change; the same two fields at h = 1, 0.95, 0.7
+    h = np.array([1.0, 0.95, 0.7])
+    assert classify_peak(list(100 * h**-0.45), list(h)) == "grows with refinement"
+    assert classify_peak(list(100 + 2 * h**2), list(h)) == "converging"
+    # a peak that creeps up ~1 % per level at a rate (slope -0.1) no corner has is bounded;
+    # the same rate with a 3.6 % last step is not decided
+    h2 = np.array([1.0, 0.95, 0.85])
+    assert classify_peak(list(100 * h2**-0.1), list(h2)) == "converging"
+    assert classify_peak(list(100 * h**-0.1), list(h)) == "unclear"
+    with pytest.raises(ValueError, match="coarse to fine"):
+        classify_peak([1.0, 2.0, 3.0], [1.0, 2.0, 3.0])
 
 
 def test_cantilever_study_converges_to_beam_theory(tmp_path, capsys):
