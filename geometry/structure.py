@@ -161,7 +161,8 @@ def _fillet_summary(fillets: dict[str, dict[str, float]], ratio: float) -> str:
     line = f"{done} of {len(got)} boss junctions filleted ({ratio:g} x the section)"
     if sharp:
         line += (
-            f"; sharp (OCC could not blend them, peaks there are corner values): {', '.join(sharp)}"
+            "; sharp (OCC could not blend them or gmsh could not mesh the blends; peaks there "
+            f"are corner values): {', '.join(sharp)}"
         )
     return line
 
