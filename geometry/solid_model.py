@@ -73,6 +73,7 @@ import numpy as np
 
 from athena_common.errors import InputError
 from fem.elements import tet10
+from fem.elements.sections import hollow_rectangle
 from fem.mesh.topology import MeshData
 from geometry.beam_model import (
     ALL_COMPONENTS,
@@ -133,12 +134,9 @@ class Section:
             r = self.width / 2
             ri = r - self.wall if self.wall else 0.0
             return math.pi * (r * r - ri * ri)
-        w, h, t, r = self.width, self.height, self.wall, self.corner
-        out = w * h - (4 - math.pi) * r * r
-        if not t:
-            return out
-        ri = max(r - t, 0.0)
-        return out - ((w - 2 * t) * (h - 2 * t) - (4 - math.pi) * ri * ri)
+        if not self.wall:
+            return self.width * self.height
+        return hollow_rectangle(self.width, self.height, self.wall, corner_radius=self.corner).A
 
     def extent(self, y: FloatArray, z: FloatArray, a: FloatArray) -> float:
         """Width of the section projected on direction ``a`` (``(3,)`` unit), mm."""
