@@ -287,8 +287,8 @@ def _cowper_thin_i(b: float, h: float, t_flange: float, t_web: float, nu: float)
     return num / den
 
 
-def _rounded_rectangle(b: float, h: float, r: float) -> tuple[float, float, float, float]:
-    """``(A, I about the axis parallel to b, Q of the half above it, its area)`` of a solid
+def _rounded_rectangle(b: float, h: float, r: float) -> tuple[float, float, float]:
+    """``(A, I about the axis parallel to b, Q of the half above it)`` of a solid
     ``b`` x ``h`` rectangle with corners rounded to radius ``r`` (mm).
 
     Each corner loses a spandrel (the r x r square minus the quarter disc) of area
@@ -304,9 +304,8 @@ def _rounded_rectangle(b: float, h: float, r: float) -> tuple[float, float, floa
     i_corner = y * y * a - 2.0 * y * a * c + i_edge
     area = b * h - 4.0 * a
     inertia = b * h**3 / 12.0 - 4.0 * i_corner
-    half_area = b * y - 2.0 * a
     q = b * y * y / 2.0 - 2.0 * a * (y - c)
-    return area, inertia, q, half_area
+    return area, inertia, q
 
 
 def _rounded_box_fibres(half_y: float, half_z: float, r: float) -> np.ndarray:
@@ -318,12 +317,9 @@ def _rounded_box_fibres(half_y: float, half_z: float, r: float) -> np.ndarray:
     """
     if r <= 0.0:
         return _box_fibres(half_y, half_z)
-    pts = []
-    for sy, sz in ((1, 1), (-1, 1), (-1, -1), (1, -1)):
-        t = np.linspace(0.0, np.pi / 2.0, 9)
-        cy, cz = half_y - r, half_z - r
-        pts.append(np.column_stack([sy * (cy + r * np.cos(t)), sz * (cz + r * np.sin(t))]))
-    return np.vstack(pts)
+    t = np.linspace(0.0, np.pi / 2.0, 9)
+    arc = np.column_stack([half_y - r + r * np.cos(t), half_z - r + r * np.sin(t)])
+    return np.vstack([arc * sign for sign in ((1, 1), (-1, 1), (-1, -1), (1, -1))])
 
 
 def hollow_rectangle(
@@ -365,10 +361,10 @@ def hollow_rectangle(
         )
     ro, ri = corner_radius, max(corner_radius - wall, 0.0)
     wi, hi = width - 2.0 * wall, height - 2.0 * wall
-    ao, iyo, qzo, _ = _rounded_rectangle(width, height, ro)
-    ai, iyi, qzi, _ = _rounded_rectangle(wi, hi, ri)
-    _, izo, qyo, _ = _rounded_rectangle(height, width, ro)
-    _, izi, qyi, _ = _rounded_rectangle(hi, wi, ri)
+    ao, iyo, qzo = _rounded_rectangle(width, height, ro)
+    ai, iyi, qzi = _rounded_rectangle(wi, hi, ri)
+    _, izo, qyo = _rounded_rectangle(height, width, ro)
+    _, izi, qyi = _rounded_rectangle(hi, wi, ri)
     area, iy, iz = ao - ai, iyo - iyi, izo - izi
     bm, hm = width - wall, height - wall
     rm = max(corner_radius - wall / 2.0, 0.0)

@@ -107,7 +107,8 @@ RESULT_KEYS: dict[str, tuple[str, str]] = {
     "fillet_radius_by_part_mm": (
         "mm",
         "solid models: {part: {boss (its joints): fillet radius where links and blocks run "
-        "into it}}; 0 where the CAD kernel could not blend it (a sharp corner)",
+        "into it}}; 0 where the CAD kernel could not blend it or gmsh could not mesh the "
+        "blend (a sharp corner)",
     ),
     "mesh_convergence": (
         "N/mm",
