@@ -16,7 +16,7 @@ from pathlib import Path
 
 from fem.errors import InputError
 from geometry.athena_case import load_case
-from geometry.plots import plot_workspace
+from geometry.plots import plot_together, plot_workspace, slice_centre
 from geometry.workspace import (
     PAPER_COUNTS,
     PAPER_RATIO,
@@ -27,6 +27,8 @@ from geometry.workspace import (
     scan,
     singularity_check,
 )
+
+_LABEL = {"athena1": "ATHENA-1", "athena2": "ATHENA-2"}
 
 
 def _summary(
@@ -144,6 +146,7 @@ def run(args: argparse.Namespace) -> int:
             )
 
     written = []
+    centre = slice_centre([r for _, r, _ in rows])  # both robots cut at the same planes
     for case, res, s in rows:
         # --out DIR is the output directory of a single case, the parent of one per case for two.
         if args.out is None:
@@ -161,20 +164,35 @@ def run(args: argparse.Namespace) -> int:
             (tmpd / "workspace.json").write_text(json.dumps(s, indent=2) + "\n")
             names = ["workspace.json"]
             if not args.no_plots:
-                label = "ATHENA-1" if case.architecture == "athena1" else "ATHENA-2"
+                label = _LABEL.get(case.architecture, case.name)
                 paper = s["paper_valid_points"]
                 title = f"{label} ({case.name}): {res.count:,} valid points (paper {paper:,})"
+                rv = s["required_volume"]
                 plot_workspace(
                     res,
                     title,
                     case.required_volume,
                     tmpd / "workspace.png",
                     tmpd / "workspace_slices.png",
+                    case.params,
+                    case.singularity_threshold,
+                    centre,
+                    rv["coverage"] if rv else None,
                 )
                 names += ["workspace.png", "workspace_slices.png"]
             for n in names:
                 os.replace(tmpd / n, out / n)
                 written.append(str(out / n))
+    if len(rows) == 2 and not args.no_plots:
+        parent = Path("reports") if args.out is None else args.out
+        path = parent / "workspaces_compared.png"
+        labels = [_LABEL.get(c.architecture, c.name) for c, _, _ in rows]
+        with tempfile.TemporaryDirectory(dir=parent) as tmp:
+            plot_together(
+                [r for _, r, _ in rows], labels, Path(tmp) / path.name, rows[0][0].required_volume
+            )
+            os.replace(Path(tmp) / path.name, path)
+        written.append(str(path))
     print("wrote " + ", ".join(written))
     return 0
 

@@ -1275,13 +1275,15 @@ def solid_case(
 # the 16 mm rod meshed at its 12 mm body size came out 0.5 % short of its OCC volume (8
 # per 2π: 3e-4).
 CURVATURE_ELEMENTS = 8.0
-# ... and never fewer, at coarse levels either: with ~5 per 2π the chords of a tube's
+# ... and never fewer than CURVATURE_ELEMENTS_MIN: with ~5 per 2π the chords of a tube's
 # outer surface cut through its inner one (tube walls of r/5: piston, holder, instrument)
 # and small bores get overlapping facets; with 6 the elastic curving of TET10 spanning 60°
 # of a boss's rim left elements inverted that gmsh's optimiser could not untangle (ATHENA-1
-# at 2 x the default size: rcm_base, holder).  So a coarse level coarsens the bodies, not
-# the resolution of their curved faces.
-CURVATURE_ELEMENTS_MIN = 8.0
+# at 2 x the default size: rcm_base, holder).  Down to size factor 8 / 6.5 ≈ 1.23 every
+# size of the mesh scales with the factor (a uniform refinement, the family a Richardson
+# estimate needs: 1.19 / 1 / 0.84); beyond it a coarser level coarsens the bodies but not
+# the resolution of their curved faces (:func:`uniform_refinement`).
+CURVATURE_ELEMENTS_MIN = 6.5
 # Surface algorithms tried in turn on a face gmsh fails to mesh (or on every face of a body
 # whose volume fails): Frontal-Delaunay (gmsh's default), MeshAdapt, Delaunay.  Faces
 # where booleans meet at grazing angles (the holder's two bosses) mesh with some but not
@@ -1296,6 +1298,16 @@ def _curvature_elements(par: SolidParams) -> float:
     """Elements per 2π on curved faces at the mesh level of ``par`` (scale 1: default)."""
     scale = par.size_factor
     return max(CURVATURE_ELEMENTS / scale, CURVATURE_ELEMENTS_MIN)
+
+
+def uniform_refinement(par: SolidParams) -> bool:
+    """Whether every mesh size of level ``par`` is the default's times ``size_factor``.
+
+    False above size factor CURVATURE_ELEMENTS / CURVATURE_ELEMENTS_MIN, where the curved
+    faces keep their minimum resolution: such a level is no member of the uniformly
+    refined family that Richardson extrapolation assumes.
+    """
+    return CURVATURE_ELEMENTS / par.size_factor >= CURVATURE_ELEMENTS_MIN
 
 
 def _logged(run) -> list[str]:

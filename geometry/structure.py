@@ -48,6 +48,22 @@ PAPER_TABLE1: dict[str, dict[str, Any]] = {
 
 LABEL = {"athena1": "ATHENA-1", "athena2": "ATHENA-2"}
 
+# One fixed camera for both robots (parallel projection, half the picture 700 mm high),
+# looking from the front right and above at the middle of the robots' silhouette (the
+# default ATHENA-1 and ATHENA-2 beam models, 578 mm half-height in this view, plus room
+# for the titles): the same for every design, so that two runs' pictures can be laid side
+# by side at one scale.  Not fitted to the case on purpose: a longer link shows longer.
+_FOCUS = (-222.0, -105.0, 350.0)
+_VIEW = (1.0, -1.2, 0.6)
+ROBOT_CAMERA: dict[str, Any] = {
+    "focal_point": list(_FOCUS),
+    "position": [
+        f + 3000.0 * v / math.dist((0, 0, 0), _VIEW) for f, v in zip(_FOCUS, _VIEW, strict=True)
+    ],
+    "up": [0.0, 0.0, 1.0],
+    "parallel_scale": 700.0,
+}
+
 ASSUMPTIONS = (
     "link lengths, sections, materials and the joint layout are engineering assumptions "
     "(the paper's refs. 22-23 with the CAD data are unavailable); nothing was tuned to Table 1"
@@ -121,7 +137,7 @@ def mesh_convergence(case: AthenaCase, fingerprint: str) -> dict[str, Any] | Non
             f"the mesh-convergence study {ref} cannot be read ({exc.__class__.__name__})",
             where,
             f"run python -m fem.convergence {case.path.name} --param structure.solid."
-            "size_factor --values 2 1.41 1 --out <folder>, or remove the key",
+            "size_factor --values 1.19 1 0.84 --out <folder>, or remove the key",
         ) from None
     mine = [i for i, lv in enumerate(levels) if lv.get("model_fingerprint") == fingerprint]
     out: dict[str, Any] = {
@@ -171,14 +187,32 @@ def generated_case(case: AthenaCase) -> GeneratedCase:
     """The generic case of a validated robot case (its ``structure`` section decides how)."""
     spec = case.structure
     topo = topology(case, spec.layout.to_layout())
+    warnings: list[str] = []
     if spec.fidelity == "solid":
-        from geometry.solid_model import solid_case_of  # gmsh: only when asked for
+        from geometry.solid_model import (
+            _curvature_elements,
+            solid_case_of,  # gmsh: only when asked for
+            uniform_refinement,
+        )
 
         fillets: dict[str, dict[str, float]] = {}
         data, mesh = solid_case_of(topo, spec, name=case.name, params=spec.solid, fillets=fillets)
+        level = {
+            "size_factor": spec.solid.size_factor,
+            "curved_face_elements_per_2pi": _curvature_elements(spec.solid),
+            "uniform_refinement": uniform_refinement(spec.solid),
+        }
+        if not level["uniform_refinement"]:
+            warnings.append(
+                f"structure.solid.size_factor {spec.solid.size_factor:g} coarsens the bodies but "
+                f"not their curved faces (kept at {level['curved_face_elements_per_2pi']:g} "
+                "elements per 2π): this level is no uniform refinement of the default mesh, "
+                "so leave it out of a Richardson estimate (use factors ≤ 1.23, e.g. 1.19 1 0.84)"
+            )
     else:
         data, mesh = beam_case_of(topo, spec, name=case.name)
     data["solver"] = spec.solver.model_dump()
+    data["output"]["camera"] = ROBOT_CAMERA
     label = LABEL[case.architecture]
     data["description"] = (
         f"{label} structural model at psi {math.degrees(case.pose.psi):g}°, theta "
@@ -216,6 +250,7 @@ def generated_case(case: AthenaCase) -> GeneratedCase:
     }
     if spec.fidelity == "solid":
         results["fillet_radius_by_part_mm"] = fillets
+        results["solid_mesh_level"] = level
     conv = mesh_convergence(case, results["model_fingerprint"])
     if conv is not None:
         results["mesh_convergence"] = conv
@@ -241,7 +276,7 @@ def generated_case(case: AthenaCase) -> GeneratedCase:
         if "last_change" in conv:
             why += f"; K changed {100 * conv['last_change']:.2f} % from the coarser level"
         summary.append(("mesh convergence", why))
-    return GeneratedCase(data, mesh, results=results, summary=summary)
+    return GeneratedCase(data, mesh, results=results, summary=summary, warnings=warnings)
 
 
 def build(path: Path, data: dict[str, Any], lines: dict) -> GeneratedCase:

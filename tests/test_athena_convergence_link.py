@@ -80,3 +80,31 @@ def test_a_broken_study_is_an_input_error_a_missing_one_a_reason(tmp_path):
         case, structure=case.structure.model_copy(update={"fidelity": "beam"})
     )
     assert mesh_convergence(beam, model_fingerprint(beam)) is None
+
+
+@pytest.mark.parametrize("factor", [1.19, 0.84])
+def test_a_level_up_to_1_23_scales_every_mesh_size_by_its_factor(factor):
+    """Richardson assumes a uniformly refined family: every size of the mesh x the factor.
+
+    Reference: the definition (body sizes and the curved faces' element length 2πr/n alike).
+    """
+    from geometry.solid_model import _curvature_elements, layout_solids, uniform_refinement
+    from geometry.topology import topology
+
+    case = load_case(CASES / "athena1.yaml")
+    topo = topology(case, case.structure.layout.to_layout())
+    base = case.structure.solid
+    level = base.model_copy(update={"size_factor": factor})
+    a = layout_solids(topo, case.structure, base).sizes
+    b = layout_solids(topo, case.structure, level).sizes
+    assert {n: b[n] / a[n] for n in a} == pytest.approx({n: factor for n in a}, rel=1e-12)
+    assert _curvature_elements(base) / _curvature_elements(level) == pytest.approx(factor)
+    assert uniform_refinement(level)
+
+
+def test_a_coarser_level_keeps_its_curved_faces_and_says_it_is_not_uniform():
+    from geometry.solid_model import CURVATURE_ELEMENTS_MIN, _curvature_elements, uniform_refinement
+
+    level = StructureSpec(solid={"size_factor": 1.41}).solid
+    assert _curvature_elements(level) == CURVATURE_ELEMENTS_MIN
+    assert not uniform_refinement(level)

@@ -179,7 +179,7 @@ def test_images_render_off_screen(tmp_path):
     out = tmp_path / "img"
     run(CANTILEVER, out, ["mesh.size=6"], images=True, quiet=True)
     img = np.asarray(Image.open(out / "von_mises.png").convert("RGB")).astype(int)
-    assert img.shape[:2] == (900, 1400)
+    assert img.shape[:2] == (1000, 1600)
     coloured = (img.max(axis=2) - img.min(axis=2)) > 60  # saturated colour-map pixels
     # the beam and the colour bar cover a few percent of the frame, never nothing
     assert 0.01 < coloured.mean() < 0.6

@@ -19,7 +19,7 @@ from fem.run import main
 
 ROOT = Path(__file__).resolve().parents[1]
 FRAME = ROOT / "cases" / "verification" / "frame.yaml"
-RUN_FILES = ["model.vtu", "report.md", "results.json"]
+RUN_FILES = ["model.vtu", "report.html", "report.md", "results.json"]
 
 
 def _copy_case(folder: Path, name: str = "frame") -> Path:

@@ -203,6 +203,34 @@ class LoadSpec(Strict):
         return self
 
 
+class CameraSpec(Strict):
+    """The view of the images: fitted to the model (default) or fixed, so that two designs
+    drawn with the same camera can be laid side by side."""
+
+    view: Literal["auto", "iso", "xy", "xz", "yz"] = F(
+        "auto",
+        doc="auto: isometric, or for a flat model (a plate) 30° above its plane so that its "
+        "deflection shows; xy / xz / yz: along the third axis",
+    )
+    position: Vec3 | None = F(
+        None, doc="camera position, mm (a fixed camera)", example=[2000, -2400, 1600]
+    )
+    focal_point: Vec3 | None = F(None, doc="point the camera looks at, mm", example=[-200, 0, 260])
+    up: Vec3 = F([0.0, 0.0, 1.0], doc="view-up direction")
+    parallel_scale: float | None = F(
+        None,
+        doc="parallel projection: half the image height in mm (the same value draws two models "
+        "at the same scale); default: perspective, fitted",
+        gt=0,
+    )
+
+    @model_validator(mode="after")
+    def _fixed_needs_both(self) -> CameraSpec:
+        if (self.position is None) != (self.focal_point is None):
+            raise ValueError("a fixed camera needs both position and focal_point")
+        return self
+
+
 class OutputSpec(Strict):
     """What the run reports and draws."""
 
@@ -212,12 +240,15 @@ class OutputSpec(Strict):
         "K = |F|/|δ| uses the force applied there",
         example="hole_rp",
     )
-    images: bool = F(True, doc="write the PNG images (von Mises, displacement)")
+    images: bool = F(
+        True, doc="write the PNG images (von Mises, displacement, parts and boundary conditions)"
+    )
     deformation_scale: float | None = F(
         None,
         doc="deformation scale of the images; default: largest displacement = 5 % of size",
         gt=0,
     )
+    camera: CameraSpec = F(CameraSpec(), doc="the view of the images")
 
 
 class SolverSpec(Strict):

@@ -17,7 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from fem.elements import beam, shell, solid
-from fem.elements.invariants import von_mises
+from fem.elements.invariants import principal_of_axial_shear, principal_stresses, von_mises
 from fem.model import Part
 
 
@@ -33,6 +33,12 @@ class PartStress:
         peak_von_mises: the part's peak, MPa (from the node-averaged field for solids,
             the usual contour-plot peak; the integration-point peak is in ``qp_peak``).
         qp_peak: peak von Mises over the integration points / fibres, MPa.
+        principal_range: (largest σ1, smallest σ3) of the part, MPa, from the same field as
+            ``peak_von_mises`` (node-averaged tensors; beams: the fibres' axial stress with
+            the shear bound of the von Mises recovery, on Mohr's circle).
+        face_peaks: shells: ``{"bottom", "mid", "top"}`` peak von Mises per layer, MPa.
+        end_forces: beams: ``(n_cells, 2, 6)`` section forces [N Vy Vz T My Mz] at both
+            element ends, local frame, N and N·mm (:func:`fem.elements.beam.beam_end_forces`).
     """
 
     nodal: np.ndarray | None
@@ -40,6 +46,9 @@ class PartStress:
     cell_von_mises: np.ndarray
     peak_von_mises: float
     qp_peak: float
+    principal_range: tuple[float, float] = (0.0, 0.0)
+    face_peaks: dict[str, float] | None = None
+    end_forces: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -101,8 +110,18 @@ def _solid_stress(part: Part, X: np.ndarray, ue: np.ndarray, acceleration=None) 
     nodes, avg = _nodal_average(part.cells, at_nodes)
     vm_qp = von_mises(sig_qp)
     return PartStress(
-        avg, nodes, vm_qp.max(axis=1), float(von_mises(avg).max()), float(vm_qp.max())
+        avg,
+        nodes,
+        vm_qp.max(axis=1),
+        float(von_mises(avg).max()),
+        float(vm_qp.max()),
+        _range(principal_stresses(avg)),
     )
+
+
+def _range(principal: np.ndarray) -> tuple[float, float]:
+    """(largest σ1, smallest σ3) of ``(..., 3)`` principal stresses sorted σ1 ≥ σ2 ≥ σ3."""
+    return float(principal[..., 0].max()), float(principal[..., -1].min())
 
 
 # --- beams ------------------------------------------------------------------------------
@@ -125,17 +144,38 @@ def _beam_stress(part: Part, X: np.ndarray, ue: np.ndarray, acceleration=None) -
     line_load = None
     if acceleration is not None:
         line_load = m.density * s.A * np.asarray(acceleration, float)
-    vm = beam.beam_von_mises(
-        X,
-        ue.reshape(ue.shape[0], -1),
-        E=m.E,
-        G=m.G,
-        **s.stiffness_props(),
-        orientation=part.orientation,
-        section=s,
-        line_load=line_load,
+    args = dict(E=m.E, G=m.G, **s.stiffness_props(), orientation=part.orientation)
+    Ue = ue.reshape(ue.shape[0], -1)
+    vm = beam.beam_von_mises(X, Ue, **args, section=s, line_load=line_load)
+    ends = beam.beam_end_forces(X, Ue, **args, line_load=line_load)
+    return PartStress(
+        None,
+        np.unique(part.cells.ravel()),
+        vm,
+        float(vm.max()),
+        float(vm.max()),
+        _beam_principal(X, Ue, args, s, line_load, ends),
+        end_forces=ends,
     )
-    return PartStress(None, np.unique(part.cells.ravel()), vm, float(vm.max()), float(vm.max()))
+
+
+def _beam_principal(X, Ue, args: dict, s, line_load, ends: np.ndarray) -> tuple[float, float]:
+    """(σ1 max, σ3 min) at the element ends: each fibre's axial stress with the shear bound
+    τ_max of :func:`fem.elements.beam.beam_von_mises` (conservative, as the von Mises is)."""
+    N, Vy, Vz, Tq, My, Mz = np.moveaxis(ends, -1, 0)  # (n, 2)
+    A = np.broadcast_to(np.asarray(s.A, float), (ends.shape[0],))[:, None]
+    if s.outer_radius is not None:  # the extreme fibres of a round section, both signs
+        bend = np.hypot(My / s.Iy, Mz / s.Iz) * s.outer_radius
+        sigma = np.stack([N / A + bend, N / A - bend], axis=-1)
+    elif s.fibres.shape[0]:
+        sigma = beam.beam_fibre_stress(X, Ue, **args, section=s, line_load=line_load)
+    else:
+        sigma = (N / A)[..., None]
+    tau = np.abs(Tq) * s.torsion_radius / s.J + np.hypot(
+        s.shear_factor_y * Vy / A, s.shear_factor_z * Vz / A
+    )
+    s1, s3 = principal_of_axial_shear(sigma, tau[..., None])
+    return float(s1.max()), float(s3.min())
 
 
 # --- shells -----------------------------------------------------------------------------
@@ -157,7 +197,11 @@ def _shell_stress(part: Part, X: np.ndarray, ue: np.ndarray, acceleration=None) 
     cells = part.cells
     nodes, avg = _nodal_average(cells, np.repeat(worst[:, None], cells.shape[1], axis=1))
     vm = vm_layers.max(axis=1)
-    return PartStress(avg, nodes, vm, float(vm.max()), float(vm.max()))
+    faces = dict(zip(("bottom", "mid", "top"), vm_layers.max(axis=0).tolist(), strict=True))
+    # σ1 / σ3 over both faces and the mid-surface of every element (the layers' extremes)
+    return PartStress(
+        avg, nodes, vm, float(vm.max()), float(vm.max()), _range(principal_stresses(sig)), faces
+    )
 
 
 _SOLID = (_solid_stiffness, _solid_body_load, _solid_stress)

@@ -43,8 +43,28 @@ RESULT_KEYS: dict[str, tuple[str, str]] = {
         "{part: peak over integration points / beam fibres} (not averaged)",
     ),
     "yield_utilisation_by_part": ("-", "{part: peak von Mises / yield strength}"),
+    "principal_stress_range_by_part_MPa": (
+        "MPa",
+        "{part: [largest σ1, smallest σ3]} from the field of the von Mises peak (beams: the "
+        "fibres' axial stress with the shear bound, Mohr's circle)",
+    ),
+    "shell_von_mises_by_face_MPa": (
+        "MPa",
+        "shell parts: {part: {bottom, mid, top}} peak von Mises per layer (bottom: −t/2 along "
+        "the element normal)",
+    ),
+    "beam_section_force_range_by_part": (
+        "N, N·mm",
+        "beam parts: {part: {N, Vy, Vz, T, My, Mz: [min, max]}} over the element ends, local "
+        "frame (x along the beam, y the orientation n1)",
+    ),
     "reaction_sum_N": ("N", "sum of the support reactions"),
     "reaction_moment_sum_Nmm": ("N·mm", "moment of the support reactions about the origin"),
+    "reaction_by_support": (
+        "N, N·mm",
+        "{support: [fx, fy, fz, mx, my, mz]}: reaction of each support, moment about the "
+        "origin; a DOF two supports prescribe counts for the first; they add up to the sums",
+    ),
     "equilibrium_error": (
         "-",
         "|Σ reactions + Σ applied loads| / |Σ applied loads| (forces, and moments / model "
@@ -70,7 +90,11 @@ RESULT_KEYS: dict[str, tuple[str, str]] = {
         "beyond yield); [] when none",
     ),
     "timings_s": ("s", "{stage: wall time}"),
-    "solver": ("", "solver used and its statistics (method, iterations, memory estimate, …)"),
+    "solver": (
+        "",
+        "solver used and its statistics (method, iterations, memory estimate, …; "
+        "check_tolerance: the residual the self-check demanded)",
+    ),
     "versions": ("", "versions of athena-fem, Python and the numerical libraries"),
     "connector_forces": (
         "N, N·mm",
@@ -93,6 +117,11 @@ RESULT_KEYS: dict[str, tuple[str, str]] = {
         "when the tip force is the only load besides gravity: {parts: {name: {mm, share}}, joints: "
         "{...}, total_mm, tip_displacement_along_load_mm, closure_error}: the displacement along "
         "the load carried by each part and elastic joint, 2 U_i / |F| (F·δ = 2U)",
+    ),
+    "images": (
+        "",
+        "{files, deformation_scale, camera}: the pictures of the run and how they were drawn "
+        "(runs with images)",
     ),
     # added by a generated (robot) case through its plugin
     "architecture": ("", "robot architecture of a generated case (athena1, athena2)"),
@@ -158,13 +187,23 @@ class Results:
     connector_motion: dict[str, list[float]] | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
+    reaction_by_support: dict[str, list[float]] = field(default_factory=dict)
+    principal_stress_range_by_part_MPa: dict[str, list[float]] = field(default_factory=dict)
+    shell_von_mises_by_face_MPa: dict[str, dict[str, float]] | None = None
+    beam_section_force_range_by_part: dict[str, dict[str, list[float]]] | None = None
+
     def to_dict(self) -> dict[str, Any]:
         """The flat mapping; connector keys only when the model has connectors."""
         d = asdict(self)
         extra = d.pop("extra")
         if d["tip"] is None:
             d.pop("tip")
-        for k in ("connector_forces", "connector_motion"):
+        for k in (
+            "connector_forces",
+            "connector_motion",
+            "shell_von_mises_by_face_MPa",
+            "beam_section_force_range_by_part",
+        ):
             if d[k] is None:
                 d.pop(k)
         d.update(extra)
@@ -254,6 +293,41 @@ def force_only(model: Model, sol: Solution, tip: str | None) -> dict[str, Any]:
     return out
 
 
+def reactions_by_support(model: Model, sol: Solution) -> dict[str, list[float]]:
+    """``{support: (6,)}`` force and moment about the origin of each support's reactions.
+
+    A DOF prescribed by two supports is counted once, for the first that names it, so the
+    supports' reactions add up to :attr:`Results.reaction_sum_N` and its moment.
+    """
+    taken = np.zeros(sol.dofmap.n_dofs, bool)
+    out = {}
+    for sup in model.supports:
+        nodes = np.asarray(sup.nodes, np.int64)
+        comps = np.asarray(sup.components, np.int64)
+        ok = comps[None, :] < sol.dofmap.ndof[nodes][:, None]  # rotations: 6-DOF nodes only
+        dofs = (sol.dofmap.offset[nodes][:, None] + comps[None, :])[ok]
+        mine = dofs[~taken[dofs]]
+        taken[mine] = True
+        out[sup.name] = resultant(sol.dofmap, model.points, sol.reactions, mine).tolist()
+    return out
+
+
+_SECTION_FORCES = ("N", "Vy", "Vz", "T", "My", "Mz")
+
+
+def beam_section_force_ranges(sol: Solution) -> dict[str, dict[str, list[float]]] | None:
+    """``{beam part: {N, Vy, Vz, T, My, Mz: [min, max]}}`` over the element ends, or None."""
+    out = {}
+    for name, st in sol.stresses.items():
+        if st.end_forces is not None:
+            f = st.end_forces.reshape(-1, 6)
+            out[name] = {
+                k: [float(f[:, i].min()), float(f[:, i].max())]
+                for i, k in enumerate(_SECTION_FORCES)
+            }
+    return out or None
+
+
 def versions() -> dict[str, str]:
     import gmsh
     import meshio
@@ -334,4 +408,13 @@ def build_results(
         connector_forces=sol.connector_forces if connectors else None,
         connector_motion=sol.connector_motion if connectors else None,
         extra=force_only(model, sol, tip),
+        reaction_by_support=reactions_by_support(model, sol),
+        principal_stress_range_by_part_MPa={
+            n: list(st.principal_range) for n, st in sol.stresses.items()
+        },
+        shell_von_mises_by_face_MPa={
+            n: st.face_peaks for n, st in sol.stresses.items() if st.face_peaks is not None
+        }
+        or None,
+        beam_section_force_range_by_part=beam_section_force_ranges(sol),
     )

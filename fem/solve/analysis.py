@@ -231,6 +231,7 @@ def analyse(
             stresses[part.name] = elements.stress(part, model.points[part.cells], ue, acc)
         cf, cm = _connector_results(model, el, r, U)
     info = {"method": fac.method, **{k: v for k, v in fac.info.items() if k != "rtol"}}
+    info["check_tolerance"] = tol  # the residual the self-check demanded
     return Solution(
         model,
         dm,
