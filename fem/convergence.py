@@ -103,6 +103,13 @@ def classify_peak(values: list[float], h: list[float] | None = None) -> str:
     return "unclear"
 
 
+def _budget_mm(budget: dict[str, Any]) -> dict[str, float]:
+    """``{"part X" | "joint Y": mm along the load}`` of a run's compliance budget."""
+    out = {f"part {k}": v["mm"] for k, v in budget["parts"].items()}
+    out.update({f"joint {k}": v["mm"] for k, v in budget["joints"].items()})
+    return out
+
+
 def study(
     case: Path,
     param: str,
@@ -129,6 +136,13 @@ def study(
                     "K_N_per_mm": k,
                     "tip_displacement_mm": res["tip_displacement_magnitude_mm"],
                     "von_mises_peak_by_part_MPa": res["von_mises_peak_by_part_MPa"],
+                    # where the compliance changes between levels (the parts and joints
+                    # whose share of the tip displacement has not converged)
+                    **(
+                        {"compliance_mm": _budget_mm(res["compliance_budget"])}
+                        if "compliance_budget" in res
+                        else {}
+                    ),
                     "wall_s": time.perf_counter() - t0,
                     **(
                         {"model_fingerprint": res["model_fingerprint"]}
@@ -156,7 +170,9 @@ def study(
 def summarise(head: dict[str, Any], levels: list[dict[str, Any]]) -> dict[str, Any]:
     """The study's results from its levels (coarse to fine, each with ``relative_size``).
 
-    Richardson on the three finest levels; the von Mises peak of each part classified.
+    Richardson on the three finest levels; the von Mises peak of each part classified; when
+    the runs have a compliance budget, how each part's and joint's share changed at the last
+    refinement (``compliance_change_mm``, largest first: where the model has not converged).
     Also re-derives a stored study: ``summarise(res, res["levels"])``.
     """
     out: dict[str, Any] = {**{k: head[k] for k in ("case", "parameter", "overrides")}}
@@ -169,6 +185,10 @@ def summarise(head: dict[str, Any], levels: list[dict[str, Any]]) -> dict[str, A
         out["richardson"] = rich
     except ValueError as exc:
         out["richardson"] = {"error": str(exc)}
+    if all("compliance_mm" in lv for lv in levels[-2:]) and len(levels) >= 2:
+        a, b = levels[-2]["compliance_mm"], levels[-1]["compliance_mm"]
+        change = {k: b[k] - a.get(k, 0.0) for k in b}
+        out["compliance_change_mm"] = dict(sorted(change.items(), key=lambda kv: -abs(kv[1])))
     parts = levels[0]["von_mises_peak_by_part_MPa"]
     out["von_mises_peak_behaviour"] = {
         name: classify_peak(
@@ -252,6 +272,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"Richardson: K∞ = {r['limit']:.6g} N/mm, observed order {r['order']:.2f}")
     else:
         print(f"Richardson: {r['error']}")
+    change = res.get("compliance_change_mm")
+    if change:
+        top = list(change.items())[:5]
+        print(
+            "largest changes of the compliance budget at the last refinement: "
+            + ", ".join(f"{k} {v:+.3g} mm" for k, v in top)
+        )
     for part, verdict in res["von_mises_peak_behaviour"].items():
         print(f"  {part}: von Mises peak {verdict}")
     print(f"written: {out}/")

@@ -188,39 +188,41 @@ def _null_modes(model, k: int = 3):
     return w[order], el.T @ V[:, order], dm
 
 
-# The solid's softest elastic modes are the instrument's two bending modes, λ ≈ 1.0e-9 and
-# 1.13e-9 of the locked ATHENA-1 (measured; the 10 x 1 mm tube is the slenderest body),
-# 100 x MECHANISM_RATIO: a released joint's motion (λ ≈ 1e-16) is told from them by 5
-# decades, but they are not the 1e3 x MECHANISM_RATIO the beam model's test asks.
+# The solid's softest elastic modes lie near 1e-9 (ATHENA-1: the instrument's two bending
+# modes, λ ≈ 1.0e-9 and 1.13e-9, the 10 x 1 mm tube being its slenderest body; ATHENA-2:
+# modes in which the crank and the instrument bend together), 100 x MECHANISM_RATIO: a
+# released joint's motion (λ ≈ 1e-16) is told from them by 5 decades, but they are not the
+# 1e3 x MECHANISM_RATIO the beam model's test asks.
 ELASTIC_FLOOR = 10 * MECHANISM_RATIO
 
 
-def _largest_motion_by_body(u: np.ndarray, dm, mesh) -> dict[str, float]:
-    """{body: largest nodal translation of mode ``u``}."""
-    out = {}
-    for bn, (_, cells) in mesh.cell_sets.items():
-        nodes = np.unique(cells)
-        d = np.stack([u[dm.offset[nodes] + k] for k in range(3)], axis=1)
-        out[bn] = float(np.linalg.norm(d, axis=1).max())
-    return out
+@pytest.fixture(scope="module")
+def locked_softest(built):
+    """Smallest eigenvalue of the locked robot (the released models' interlacing bound)."""
+    _, _, _, data, mesh, _ = built
+    w, _, _ = _null_modes(build(data, mesh), k=1)
+    return float(w[0])
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("joint", ["q1", "q2", "q3"])
-def test_released_actuator_leaves_one_mode_along_the_kinematic_jacobian(built, joint):
+def test_released_actuator_leaves_one_mode_along_the_kinematic_jacobian(
+    built, locked_softest, joint
+):
     case, _, topo, data, mesh, _ = built
     model = build(release(data, topo, joint), mesh)
     w, U, dm = _null_modes(model)
     assert w[0] < 1e-3 * MECHANISM_RATIO
-    assert w[1] > ELASTIC_FLOOR
-    # the next mode is elastic bending of the instrument, not a second free joint: the
-    # instrument moves at least 5 x more than any other body (measured: 10 x or more)
-    motion = _largest_motion_by_body(U[:, 1], dm, mesh)
-    others = max(v for bn, v in motion.items() if bn != "instrument")
-    assert motion["instrument"] >= 5 * others, motion
     tip = model.reference_points["tip"]
     du = U[dm.offset[tip] : dm.offset[tip] + 3, 0]
     E = tip_from_pose(case.pose.psi, case.pose.theta, case.pose.l_ins)
     dE_dq = np.linalg.inv(position_jacobian(case.params, E)[0])
     col = dE_dq[:, int(joint[1]) - 1]
     assert _angle(du, col) <= 1e-3
+    # Exactly one new free motion: releasing one joint removes one constraint, so the locked
+    # model's admissible space is a subspace of codimension one of the released one (same
+    # K and weights D, only T differs) and by Cauchy interlacing (Courant-Fischer)
+    # λ_1(released) ≥ λ_0(locked).  The locked robot is no mechanism (its λ_0 is above the
+    # floor), so the released one's second mode is elastic, not a second free joint.
+    assert locked_softest > ELASTIC_FLOOR
+    assert w[1] >= locked_softest * (1 - 1e-6), (w[:2], locked_softest)

@@ -70,3 +70,8 @@ def test_cantilever_study_converges_to_beam_theory(tmp_path, capsys):
     assert r["limit"] == pytest.approx(100 / 0.191933, rel=0.015)
     assert r["error_by_level"][-1] < r["error_by_level"][0]
     assert (out / "convergence.png").stat().st_size > 10_000
+    # one part, no joint: its share of the budget is the whole tip displacement along the
+    # load at every level, so its change at the last refinement is the change of F/K
+    ((name, change),) = res["compliance_change_mm"].items()
+    assert name == "part beam"
+    assert change == pytest.approx(100 / K[2] - 100 / K[1], rel=1e-6)

@@ -122,3 +122,19 @@ def test_cli_input_error_exit_2_nothing_written(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "c.yaml:" in err and "l4" in err
     assert not out.exists()
+
+
+def test_two_robots_are_cut_at_the_same_planes_and_drawn_together(tmp_path):
+    from geometry.plots import slice_centre
+
+    g = Grid(step=10.0)
+    r1, r2 = scan(A1, g), scan(A2, g)
+    both = np.concatenate([r1.valid_ijk, r2.valid_ijk])
+    assert slice_centre([r1, r2]) == tuple(int(v) for v in np.round(both.mean(axis=0)))
+    # the CLI with two cases: one picture of both on the same axes, beside the two folders
+    src = Path("cases/athena2.yaml").read_text().replace("step: 2}", "step: 10}")
+    (tmp_path / "c2.yaml").write_text(src)
+    out = tmp_path / "out"
+    assert main([str(_write_case(tmp_path)), str(tmp_path / "c2.yaml"), "--out", str(out)]) == 0
+    assert (out / "workspaces_compared.png").stat().st_size > 10_000
+    assert {p.name for p in out.iterdir()} >= {"athena1", "athena2", "workspaces_compared.png"}

@@ -242,9 +242,27 @@ def _joint_blocks(res: dict, types: dict[str, str]) -> list[Block]:
                 caption="Reactions per support",
             )
         )
+    joints = res.get("joints") or {}
+    if joints:  # a generated model's joint table (the robot's joints by their paper names)
+        out.append(
+            Table(
+                ("joint", "type", "bodies", "at [mm]", "axis"),
+                tuple(
+                    (
+                        name,
+                        j["type"] + (" (active, locked)" if j.get("active") else ""),
+                        " – ".join(j.get("bodies", [])),
+                        _vec(j.get("point_mm"), ".6g"),
+                        _vec(j.get("axis"), ".4f")
+                        + (f", {_vec(j['axis_b'], '.4f')}" if "axis_b" in j else ""),
+                    )
+                    for name, j in joints.items()
+                ),
+                caption="Joints",
+            )
+        )
     forces = res.get("connector_forces")
     if forces:
-        joints = res.get("joints", {})
         rows = []
         for name, f in forces.items():
             j = joints.get(name, {})
