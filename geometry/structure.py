@@ -156,6 +156,9 @@ def mesh_convergence(case: AthenaCase, fingerprint: str) -> dict[str, Any] | Non
     if i > 0:  # the error scale when Richardson has no credible estimate
         k0, k1 = levels[i - 1]["K_N_per_mm"], levels[i]["K_N_per_mm"]
         out["last_change"] = abs(k1 - k0) / abs(k1)
+    if i + 1 < len(levels):  # and what a finer mesh still changes
+        k1, k2 = levels[i]["K_N_per_mm"], levels[i + 1]["K_N_per_mm"]
+        out["next_change"] = abs(k2 - k1) / abs(k1)
     rich = study.get("richardson", {})
     if "limit" in rich:
         out["K_extrapolated_N_per_mm"] = rich["limit"]
@@ -275,6 +278,8 @@ def generated_case(case: AthenaCase) -> GeneratedCase:
         why = conv.get("reason") or f"no Richardson estimate: {conv.get('richardson', '')}"
         if "last_change" in conv:
             why += f"; K changed {100 * conv['last_change']:.2f} % from the coarser level"
+        if "next_change" in conv:
+            why += f", and changes {100 * conv['next_change']:.2f} % on the next finer one"
         summary.append(("mesh convergence", why))
     return GeneratedCase(data, mesh, results=results, summary=summary, warnings=warnings)
 

@@ -231,8 +231,9 @@ class SolidMeshSpec(_Strict):
     size: Pos = Field(14.0, description="largest TET10 edge, mm (14: both robots near 300k DOFs)")
     size_factor: Pos = Field(
         1.0,
-        description="every body's element size times this: a uniform refinement for mesh "
-        "convergence studies (e.g. 2, 1.41, 1)",
+        description="every mesh size times this (bodies and curved faces): a uniform "
+        "refinement for mesh convergence studies up to 1.23 (e.g. 1.19, 1, 0.84); coarser "
+        "levels keep the curved faces' minimum resolution",
     )
     wall_size_factor: Pos = Field(
         3.0, description="element size per wall thickness of hollow sections"

@@ -108,3 +108,13 @@ def test_a_coarser_level_keeps_its_curved_faces_and_says_it_is_not_uniform():
     level = StructureSpec(solid={"size_factor": 1.41}).solid
     assert _curvature_elements(level) == CURVATURE_ELEMENTS_MIN
     assert not uniform_refinement(level)
+
+
+def test_a_middle_level_also_reports_what_the_finer_level_changes(tmp_path):
+    probe = _case(tmp_path, None, size_factor=1.41)  # the study's middle level
+    fps = ["x", model_fingerprint(probe), "y"]
+    case = _case(tmp_path, _study(tmp_path, fps), size_factor=1.41)
+    out = mesh_convergence(case, model_fingerprint(case))
+    # K = 900, 950, 975 in _study: 50 / 950 from the coarser, 25 / 950 to the finer level
+    assert out["last_change"] == pytest.approx(50 / 950)
+    assert out["next_change"] == pytest.approx(25 / 950)

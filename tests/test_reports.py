@@ -215,3 +215,29 @@ def test_check_draws_the_model_without_solving(tmp_path, capsys):
     assert stats["solved"] is False and stats["connectors"] == {"J": "hinge"}
     assert stats["elements_by_part"] == {"A": 254, "B": 254}
     assert "not solved" in capsys.readouterr().out
+
+
+def test_a_fixed_camera_that_cuts_the_model_off_says_so(tmp_path):
+    # the frame (400 x 300 mm) seen from 200 mm away through a 50 mm-high window
+    close = [
+        "output.images=true",
+        "output.camera={position: [200, 150, 200], focal_point: [200, 150, 0], up: [0, 1, 0], "
+        "parallel_scale: 25}",
+    ]
+    run(FRAME, tmp_path / "near", close, quiet=True)
+    md = (tmp_path / "near" / "report.md").read_text()
+    assert md.count("extends beyond this fixed camera's view") == 3
+    far = [
+        "output.images=true",
+        "output.camera={position: [200, 150, 3000], "
+        "focal_point: [200, 150, 0], up: [0, 1, 0], parallel_scale: 400}",
+    ]
+    run(FRAME, tmp_path / "far", far, quiet=True)
+    assert "extends beyond" not in (tmp_path / "far" / "report.md").read_text()
+
+
+def test_a_camera_looking_along_its_up_is_an_input_error(tmp_path, capsys):
+    bad = "output.camera={position: [0, 0, 100], focal_point: [0, 0, 0], up: [0, 0, 1]}"
+    assert main([str(FRAME), "--out", str(tmp_path / "o"), "--set", bad, "--quiet"]) == 2
+    assert "line of sight" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()

@@ -228,6 +228,19 @@ class CameraSpec(Strict):
     def _fixed_needs_both(self) -> CameraSpec:
         if (self.position is None) != (self.focal_point is None):
             raise ValueError("a fixed camera needs both position and focal_point")
+        if self.position is not None:
+            d = [f - p for f, p in zip(self.focal_point, self.position, strict=True)]
+            n = sum(x * x for x in d) ** 0.5
+            up = sum(x * x for x in self.up) ** 0.5
+            if n == 0:
+                raise ValueError("camera position and focal_point coincide")
+            cross = (
+                d[1] * self.up[2] - d[2] * self.up[1],
+                d[2] * self.up[0] - d[0] * self.up[2],
+                d[0] * self.up[1] - d[1] * self.up[0],
+            )
+            if up == 0 or sum(x * x for x in cross) ** 0.5 < 1e-6 * n * up:
+                raise ValueError("camera 'up' is along the line of sight: give an up across it")
         return self
 
 

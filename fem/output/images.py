@@ -124,6 +124,25 @@ def place_camera(pl, cam: Camera, points: np.ndarray) -> None:
         pl.reset_camera()
 
 
+def outside_view(pl, points: np.ndarray) -> bool:
+    """Whether a corner of ``points``' bounding box falls outside the picture (a fixed
+    camera that does not show the whole model: the caption says so)."""
+    X = np.asarray(points, float)
+    lo, hi = X.min(axis=0), X.max(axis=0)
+    ren = pl.renderer
+    w, h = pl.window_size
+    for corner in np.array(np.meshgrid(*zip(lo, hi, strict=True))).T.reshape(-1, 3):
+        ren.SetWorldPoint(*corner, 1.0)  # 8 corners, not nodes
+        ren.WorldToDisplay()
+        x, y, _ = ren.GetDisplayPoint()
+        if not (0 <= x <= w and 0 <= y <= h):
+            return True
+    return False
+
+
+CLIPPED = " The model extends beyond this fixed camera's view (output.camera)."
+
+
 def _bar(title: str, fmt: str = "%.4g") -> dict:
     return {
         "title": title,
@@ -292,8 +311,11 @@ def render_results(
         pl.show_axes()
         path = Path(out_dir) / f"{prefix}{fname}"
         pl.screenshot(str(path))
+        clipped = outside_view(pl, grid.points)
         pl.close()
-        cap = f"{field} on the deformed shape (x{scale:.3g}): {text}"
+        cap = f"{field} on the deformed shape (x{scale:.3g}): {text}." + (
+            CLIPPED if clipped else ""
+        )
         out.append(Picture(path, cap))
     return out
 
@@ -464,9 +486,11 @@ def render_parts(
     pl.show_axes()
     path = Path(out_dir) / fname
     pl.screenshot(str(path))
+    clipped = outside_view(pl, X[used])
     pl.close()
     legend = (
         "arrows: loads (red), connector axes (by type); dots: supports (dark red), "
         "reference points (black) with their couplings (grey)"
     )
-    return Picture(path, f"parts and boundary conditions: {', '.join(counts)}; {legend}")
+    cap = f"parts and boundary conditions: {', '.join(counts)}; {legend}."
+    return Picture(path, cap + (CLIPPED if clipped else ""))

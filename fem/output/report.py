@@ -510,6 +510,8 @@ def convergence_paragraph(conv: dict) -> Paragraph:
         text += f"no Richardson estimate ({conv.get('richardson', '')})"
     if "last_change" in conv:
         text += f"; K changed {100 * conv['last_change']:.2f} % from the next coarser level"
+    if "next_change" in conv:
+        text += f" and changes {100 * conv['next_change']:.2f} % on the next finer one"
     return Paragraph(text + ".")
 
 

@@ -144,7 +144,8 @@ RESULT_KEYS: dict[str, tuple[str, str]] = {
         "the case's mesh-convergence study: {study, parameter, levels, applies, this_level, "
         "K_extrapolated_N_per_mm, observed_order, discretisation_error (this mesh's |K − K∞| / "
         "K∞) or richardson (why there is no estimate), last_change (|ΔK| / K from the next "
-        "coarser level), von_mises_peak_behaviour}; applies false when no level is this model",
+        "coarser level), next_change (|ΔK| / K to the next finer level), "
+        "von_mises_peak_behaviour}; applies false when no level is this model",
     ),
 }
 """Every key a ``results.json`` may hold: (unit, meaning); docs/results.md is generated from it."""
