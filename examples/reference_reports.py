@@ -36,11 +36,11 @@ ROBOTS = ("athena1", "athena2")
 KEEP = {".md", ".html", ".png", ".json"}
 
 
-def step(cmd: list[str]) -> None:
+def step(cmd: list[str], cwd: Path = ROOT) -> None:
     """Run one command as a user would; stop on a non-zero exit status."""
     t0 = time.perf_counter()
     print("$ " + " ".join(cmd), flush=True)
-    done = subprocess.run(cmd, cwd=ROOT)
+    done = subprocess.run(cmd, cwd=cwd)
     if done.returncode:
         sys.exit(f"failed ({done.returncode}): {' '.join(cmd)}; reports/reference/ unchanged")
     print(f"  {time.perf_counter() - t0:.0f} s", flush=True)
@@ -71,16 +71,9 @@ def main(argv: list[str] | None = None) -> int:
             step(
                 [py, "-m", "fem.run", f"cases/{r}.yaml", "--out", str(work / r), "--quiet", *extra]
             )
-        step(
-            [
-                py,
-                "-m",
-                "fem.compare",
-                *(str(work / r) for r in ROBOTS),
-                "--out",
-                str(work / "comparison"),
-            ]
-        )
+        # run from the scratch folder, so that the report names the runs "athena1" and
+        # "athena2", not a temporary path
+        step([py, "-m", "fem.compare", *ROBOTS, "--out", "comparison"], cwd=work)
         step(
             [
                 py,
@@ -104,10 +97,7 @@ def main(argv: list[str] | None = None) -> int:
             if target.exists():
                 shutil.rmtree(target)
             shutil.copytree(staged / name, target)
-            print(
-                f"wrote {target}/: "
-                + ", ".join(sorted(f.name for f in target.iterdir()))
-            )
+            print(f"wrote {target}/: " + ", ".join(sorted(f.name for f in target.iterdir())))
     return 0
 
 

@@ -241,3 +241,25 @@ def test_a_camera_looking_along_its_up_is_an_input_error(tmp_path, capsys):
     assert main([str(FRAME), "--out", str(tmp_path / "o"), "--set", bad, "--quiet"]) == 2
     assert "line of sight" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+REFERENCE = ROOT / "reports" / "reference"
+
+
+@pytest.mark.parametrize("arch", ["athena1", "athena2"])
+def test_committed_reference_report_is_of_todays_model(arch):
+    """reports/reference/<robot>/ must be regenerated (examples/reference_reports.py) when
+    the default model changes: its results are of the case file's current model, and its
+    report.md is the report of those results."""
+    from geometry.athena_case import load_case
+    from geometry.structure import model_fingerprint
+
+    res = json.loads((REFERENCE / arch / "results.json").read_text())
+    assert res["model_fingerprint"] == model_fingerprint(load_case(CASES / f"{arch}.yaml"))
+    md = (REFERENCE / arch / "report.md").read_text()
+    for key, value in _leaves(res):
+        text = json.dumps(value, ensure_ascii=False).replace("|", "\\|")
+        assert f"| {key} | {text} |" in md, key
+    for name in res["images"]["files"]:
+        assert (REFERENCE / arch / name).stat().st_size > 10_000
+    _check_html(REFERENCE / arch / "report.html")

@@ -42,10 +42,10 @@ def _vec(v: list[float] | None, spec: str = ".4g") -> str:
 
 
 def ref_cell(v: Any) -> str:
-    """A reference value: a number, or a range 'a–b'."""
+    """A reference value as its source gives it (no rounding): a number, or a range 'a–b'."""
     if isinstance(v, list):
         return "–".join(f"{x:g}" for x in v)
-    return num(v)
+    return "–" if v is None else f"{v:g}"
 
 
 REFERENCE_COLUMNS = (
