@@ -216,11 +216,11 @@ def run(
         for note in notes:
             timer.warn(note)
         gen_results = gen.results if gen is not None else {}
-        note = gen_results.get("analysis_note", "linear static step")
+        analysis_note = gen_results.get("analysis_note", "linear static step")
         camera = Camera.of(case.output.camera)
         if check:
             with timer.stage("images", "parts and boundary conditions"):
-                render_parts(model, tmp, name, camera, "model check: not solved")
+                render_parts(model, tmp, name, camera, f"{analysis_note}; model check: not solved")
             stats = check_summary(name, model, notes)
             (tmp / "check.json").write_text(json.dumps(stats, indent=2) + "\n")
             written = sorted(p.name for p in tmp.iterdir())
@@ -240,9 +240,15 @@ def run(
                     model.points, np.nan_to_num(sol.displacement)
                 )
                 pictures = render_results(
-                    tmp / "model.vtu", [p.name for p in model.parts], tmp, name, note, camera, scale
+                    tmp / "model.vtu",
+                    [p.name for p in model.parts],
+                    tmp,
+                    name,
+                    analysis_note,
+                    camera,
+                    scale,
                 )
-                pictures.append(render_parts(model, tmp, name, camera, note))
+                pictures.append(render_parts(model, tmp, name, camera, analysis_note))
                 res_now = res.to_dict()
                 if "compliance_budget" in res_now:
                     pictures.append(

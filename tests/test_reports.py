@@ -263,3 +263,16 @@ def test_committed_reference_report_is_of_todays_model(arch):
     for name in res["images"]["files"]:
         assert (REFERENCE / arch / name).stat().st_size > 10_000
     _check_html(REFERENCE / arch / "report.html")
+
+
+def test_pictures_keep_the_analysis_note_when_the_run_warns(tmp_path):
+    # 1e5 N on the frame: stress beyond yield and a large displacement, two warnings
+    res = run(
+        FRAME, tmp_path / "o", ["output.images=true", "loads.0.total=[0, 0, -1e5]"], quiet=True
+    )
+    assert len(res["warnings"]) >= 1
+    md = (tmp_path / "o" / "report.md").read_text()
+    captions = [ln for ln in md.splitlines() if ln.startswith(("*von Mises", "*displacement"))]
+    assert len(captions) == 2
+    assert all("linear static step" in c for c in captions)
+    assert not any(w in c for w in res["warnings"] for c in captions)

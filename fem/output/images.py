@@ -313,7 +313,7 @@ def render_results(
         pl.screenshot(str(path))
         clipped = outside_view(pl, grid.points)
         pl.close()
-        cap = f"{field} on the deformed shape (x{scale:.3g}): {text}." + (
+        cap = f"{field} on the deformed shape (x{scale:.3g}; {note}): {text}." + (
             CLIPPED if clipped else ""
         )
         out.append(Picture(path, cap))

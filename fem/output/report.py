@@ -313,10 +313,11 @@ def _checks(res: dict) -> list[Block]:
     if b:
         rows.append(
             (
+                # Clapeyron's F·δ = 2U holds to the accuracy of the solve: the residual's limit
                 "compliance budget closure (Σ 2U_i/F vs δ along F)",
                 f"{b['closure_error']:.2e}",
-                "< 1e-6",
-                "passed" if b["closure_error"] < 1e-6 else "FAILED",
+                f"< {residual_limit:g}",
+                "passed" if b["closure_error"] < residual_limit else "FAILED",
             )
         )
     out: list[Block] = [
