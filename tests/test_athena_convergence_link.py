@@ -118,3 +118,20 @@ def test_a_middle_level_also_reports_what_the_finer_level_changes(tmp_path):
     # K = 900, 950, 975 in _study: 50 / 950 from the coarser, 25 / 950 to the finer level
     assert out["last_change"] == pytest.approx(50 / 950)
     assert out["next_change"] == pytest.approx(25 / 950)
+
+
+def test_a_non_uniform_level_warns_that_it_is_no_richardson_level(tmp_path, monkeypatch):
+    # no meshing: the solid builder is replaced by the beam model of the same topology
+    import geometry.solid_model as sm
+    from geometry.beam_model import beam_case_of
+    from geometry.structure import generated_case
+
+    def fake(topo, spec, name, params, fillets):
+        return beam_case_of(topo, spec, name=name)
+
+    monkeypatch.setattr(sm, "solid_case_of", fake)
+    coarse = generated_case(_case(tmp_path, None, size_factor=1.41))
+    assert any("no uniform refinement" in w for w in coarse.warnings)
+    assert coarse.results["solid_mesh_level"]["uniform_refinement"] is False
+    fine = generated_case(_case(tmp_path, None, size_factor=0.84))
+    assert not fine.warnings and fine.results["solid_mesh_level"]["uniform_refinement"]
