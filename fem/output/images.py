@@ -427,14 +427,16 @@ def render_parts(
             _label(pl, start, text, "red", 12)
     counts.append(f"{len(arrows)} loads")
     # couplings: reference point and a spider to (at most 24 of) its nodes
-    spider = []
-    for c in (*model.kinematic_couplings, *model.distributing_couplings):
-        nodes = np.asarray(c.nodes)[:: max(1, len(c.nodes) // 24)]
-        rp = X[c.reference]
-        spider += [np.array([rp, X[k]]) for k in nodes]
-    if spider:
-        segs = np.concatenate(spider)
-        lines = np.hstack([np.full((len(spider), 1), 2), np.arange(2 * len(spider)).reshape(-1, 2)])
+    ends = [  # (reference point, node) index pairs, per coupling
+        np.stack(
+            np.broadcast_arrays(c.reference, np.asarray(c.nodes)[:: max(1, len(c.nodes) // 24)]), 1
+        )
+        for c in (*model.kinematic_couplings, *model.distributing_couplings)
+    ]
+    if ends:
+        pairs = np.concatenate(ends)  # (n, 2)
+        lines = np.hstack([np.full((len(pairs), 1), 2), np.arange(2 * len(pairs)).reshape(-1, 2)])
+        segs = X[pairs.ravel()]
         pl.add_mesh(pv.PolyData(segs, lines=lines.ravel()), color="dimgrey", line_width=1)
     rps = np.array(list(model.reference_points.values()), dtype=int)
     if rps.size:
