@@ -196,56 +196,71 @@ def apply_overrides(data: Any, overrides: list[str], lines: Lines | None = None)
                 f"--set {key}: the value {raw!r} is not valid YAML",
                 fix="quote the whole argument, e.g. --set 'loads.0.total=[0, 0, -30]'",
             ) from exc
-        parts: list[str | int] = [int(p) if p.isdigit() else p for p in key.split(".")]
-        if any(p == "" for p in parts):
-            raise InputError(f"--set {key}: empty path component", fix="e.g. --set mesh.size=3")
-        node: Any = data
-        loc: list[str | int] = []
-        created: Any = None  # the list this override created, which index 0 may start
-        for i, p in enumerate(parts):
-            last = i == len(parts) - 1
-            nxt = None if last else parts[i + 1]
-            new = [] if (nxt == "+" or isinstance(nxt, int)) else {}
-            done = dotted(tuple(loc)) or "the case"
-            if isinstance(node, dict):
-                if isinstance(p, int) or p == "+":
-                    raise InputError(
-                        f"--set {key}: {done} is a mapping, not a list",
-                        fix=f"use a key of {done}: {', '.join(map(str, node)) or '(none yet)'}",
-                    )
-                if last:
-                    node[p] = value
-                else:
-                    if p not in node or node[p] is None:
-                        node[p] = created = new
-                    node = node[p]
-            elif isinstance(node, list):
-                if p == "+" or (p == 0 and node is created):
-                    p = len(node)
-                    node.append(value if last else new)
-                elif not isinstance(p, int):
-                    raise InputError(
-                        f"--set {key}: {done} is a list; {p!r} is not an index",
-                        fix=f"use an index 0..{len(node) - 1} or + to append",
-                    )
-                elif p >= len(node):
-                    raise InputError(
-                        f"--set {key}: {done} has {len(node)} item(s); there is no item {p}",
-                        fix=(f"use an index 0..{len(node) - 1}, or " if node else "use ")
-                        + f"{dotted((*loc, '+'))}=… to append one",
-                    )
-                elif last:
-                    node[p] = value
-                if not last:
-                    node = node[p]
-            else:
+        set_value(data, key, value, lines, f"--set {item}")
+    return data
+
+
+def set_value(
+    data: dict, key: str, value: Any, lines: Lines | None = None, label: str | None = None
+) -> dict:
+    """Set the dotted path ``key`` (``a.b.0.c``; ``+`` appends to a list) of ``data`` to
+    ``value`` in place, creating missing sections; the rules of :func:`apply_overrides`.
+
+    ``lines`` records the override (``label``, default ``--set key=value``) so that error
+    messages point at it rather than at the file's line.
+    """
+    if not isinstance(data, dict):
+        raise InputError("a case must be a mapping to set a value in it")
+    parts: list[str | int] = [int(p) if p.isdigit() else p for p in key.split(".")]
+    if any(p == "" for p in parts):
+        raise InputError(f"--set {key}: empty path component", fix="e.g. --set mesh.size=3")
+    node: Any = data
+    loc: list[str | int] = []
+    created: Any = None  # the list this override created, which index 0 may start
+    for i, p in enumerate(parts):
+        last = i == len(parts) - 1
+        nxt = None if last else parts[i + 1]
+        new = [] if (nxt == "+" or isinstance(nxt, int)) else {}
+        done = dotted(tuple(loc)) or "the case"
+        if isinstance(node, dict):
+            if isinstance(p, int) or p == "+":
                 raise InputError(
-                    f"--set {key}: {done} is a value ({node!r}), not a section",
-                    fix="give the dotted path of a key inside a section",
+                    f"--set {key}: {done} is a mapping, not a list",
+                    fix=f"use a key of {done}: {', '.join(map(str, node)) or '(none yet)'}",
                 )
-            loc.append(p)
-        if lines is not None:
-            lines.overrides[tuple(loc)] = f"--set {item}"
+            if last:
+                node[p] = value
+            else:
+                if p not in node or node[p] is None:
+                    node[p] = created = new
+                node = node[p]
+        elif isinstance(node, list):
+            if p == "+" or (p == 0 and node is created):
+                p = len(node)
+                node.append(value if last else new)
+            elif not isinstance(p, int):
+                raise InputError(
+                    f"--set {key}: {done} is a list; {p!r} is not an index",
+                    fix=f"use an index 0..{len(node) - 1} or + to append",
+                )
+            elif p >= len(node):
+                raise InputError(
+                    f"--set {key}: {done} has {len(node)} item(s); there is no item {p}",
+                    fix=(f"use an index 0..{len(node) - 1}, or " if node else "use ")
+                    + f"{dotted((*loc, '+'))}=… to append one",
+                )
+            elif last:
+                node[p] = value
+            if not last:
+                node = node[p]
+        else:
+            raise InputError(
+                f"--set {key}: {done} is a value ({node!r}), not a section",
+                fix="give the dotted path of a key inside a section",
+            )
+        loc.append(p)
+    if lines is not None:
+        lines.overrides[tuple(loc)] = label or f"--set {key}={value!r}"
     return data
 
 

@@ -130,6 +130,21 @@ class SurfaceLoad:
 
 
 @dataclass(frozen=True)
+class LoadCase:
+    """One more load case of the same model and constraints (Abaqus: a ``*STEP,
+    PERTURBATION`` with its own loads), solved on the step's factorisation.
+
+    Attributes:
+        loads: its point and surface loads.
+        gravity: its body force, or None.
+    """
+
+    name: str
+    loads: tuple[NodalLoad | SurfaceLoad, ...] = ()
+    gravity: Gravity | None = None
+
+
+@dataclass(frozen=True)
 class Model:
     """Complete linear static model (one step).
 
@@ -151,6 +166,7 @@ class Model:
     connectors: tuple[Connector, ...] = ()
     loads: tuple[NodalLoad | SurfaceLoad, ...] = ()
     gravity: Gravity | None = None
+    load_cases: tuple[LoadCase, ...] = ()
 
     def __post_init__(self) -> None:
         pts = np.asarray(self.points)

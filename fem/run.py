@@ -162,7 +162,24 @@ def run(
     ``model.yaml`` reruns to the same numbers.  ``check``: build and draw the model
     (``parts.png``) without solving; the mapping then holds the model's statistics.
     """
+    return run_case(case_path, out, overrides, images, quiet, check)[0]
+
+
+def run_case(
+    case_path: Path,
+    out: Path | None = None,
+    overrides: list[str] | None = None,
+    images: bool = True,
+    quiet: bool = False,
+    check: bool = False,
+    data: dict | None = None,
+    lines=None,
+):
+    """:func:`run`, returning ``(results mapping, Solution | None, Model | None)``;
+    ``data``/``lines``: the case's mapping and line table when it is not read from
+    ``case_path`` (the Python API's variants)."""
     from fem import casefile, plausibility
+    from fem.api import tip_unit_loads
     from fem.case import generated
     from fem.case.build import build_model, mesh_warnings
     from fem.case.schema import load_case, parse
@@ -180,7 +197,8 @@ def run(
     case_path = Path(case_path)
     gen = build = None
     with timer.stage("read case"):
-        data, lines = casefile.read(case_path)
+        if data is None:
+            data, lines = casefile.read(case_path)
         if overrides:
             data = casefile.apply_overrides(data, overrides, lines)
         lines0 = lines  # the case file's own lines (and --set marks), for the report
@@ -224,8 +242,15 @@ def run(
             stats = check_summary(name, model, notes)
             (tmp / "check.json").write_text(json.dumps(stats, indent=2) + "\n")
             written = sorted(p.name for p in tmp.iterdir())
-            return {**stats, "output_dir": str(out), "files_written": written, "summary": []}
-        sol = analyse(model, case.solver.method, timer, case.solver.rtol)
+            stats = {**stats, "output_dir": str(out), "files_written": written, "summary": []}
+            return stats, None, model
+        sol = analyse(
+            model,
+            case.solver.method,
+            timer,
+            case.solver.rtol,
+            unit_loads=tip_unit_loads(model, case),
+        )
         res = build_results(name, sol, case.output.tip, notes)
         for note in res.warnings[len(notes) :]:
             timer.warn(note)
@@ -280,7 +305,8 @@ def run(
         )
         written = sorted(p.name for p in tmp.iterdir())  # the run's own files, not a user's
     summary = gen.summary if gen is not None else []
-    return {**res.to_dict(), "output_dir": str(out), "files_written": written, "summary": summary}
+    d = {**res.to_dict(), "output_dir": str(out), "files_written": written, "summary": summary}
+    return d, sol, model
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -170,8 +170,16 @@ def _frame(d: FloatArray, orientation: FloatArray) -> FloatArray:
     return np.stack([x, y, np.cross(x, y)])
 
 
+def _cross_norm(a: FloatArray, b: FloatArray) -> float:
+    """|a × b| of two 3-vectors by hand: np.cross costs ~40 µs a call, and the layout of
+    one pose asks ~10⁴ times (stiffness maps lay out thousands of poses)."""
+    (a0, a1, a2), (b0, b1, b2) = a, b
+    c0, c1, c2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+    return math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+
+
 def _parallel(a: FloatArray, b: FloatArray) -> bool:
-    return float(np.linalg.norm(np.cross(a, b))) <= AXIS_TOL
+    return _cross_norm(a, b) <= AXIS_TOL
 
 
 @dataclass(frozen=True)
@@ -352,10 +360,13 @@ def layout_solids(topo: Topology, spec: StructureSpec, par: SolidParams = DEFAUL
         sleeves[j.name] = Sleeve(j.name, owner, guide, j.point, gf, L, gs.shape, hole, outer)
 
     # -- pin entries grouped by point, then by axis line
+    axes: dict[tuple[str, str], FloatArray] = {}
+
     def pin_axis(j: Joint, bn: str) -> FloatArray:
-        if j.type == "universal" and bn == j.body_b:
-            return _unit(j.axis_b)
-        return _unit(j.axis)
+        key = (j.name, bn)
+        if key not in axes:
+            axes[key] = _unit(j.axis_b if j.type == "universal" and bn == j.body_b else j.axis)
+        return axes[key]
 
     clusters: list[tuple[FloatArray, list[Joint]]] = []
     for j in topo.joints:
@@ -368,6 +379,61 @@ def layout_solids(topo: Topology, spec: StructureSpec, par: SolidParams = DEFAUL
 
     sleeves0 = dict(sleeves)
 
+    # Geometry queries that do not depend on the stacking sides: memoised, because the
+    # greedy search below calls place() some 40 times with the same points and axes
+    vcache: dict[tuple, int] = {}
+    arc = {  # arc length at each vertex of each body
+        bn: np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(b.points, axis=0), axis=1))])
+        for bn, b in bodies.items()
+    }
+    acache: dict[tuple, FloatArray | None] = {}
+    wcache: dict[tuple, float] = {}
+
+    def vertex_index(bn: str, p: FloatArray) -> int:
+        key = (bn, p.tobytes())
+        if key not in vcache:
+            vcache[key] = int(np.argmin(np.linalg.norm(bodies[bn].points - p, axis=1)))
+        return vcache[key]
+
+    def local_frame(bn: str, p: FloatArray) -> FloatArray:
+        b = bodies[bn]
+        i = min(vertex_index(bn, p), len(b.points) - 2)
+        return _frame(b.points[i + 1] - b.points[i], b.orientation)
+
+    def axial_segment(bn: str, a: FloatArray, p: FloatArray) -> FloatArray | None:
+        """The body's segment leaving ``p`` along ±a (vector from p), if any."""
+        key = (bn, a.tobytes(), p.tobytes())
+        if key not in acache:
+            acache[key] = _axial_segment(bn, a, p)
+        return acache[key]
+
+    def _axial_segment(bn: str, a: FloatArray, p: FloatArray) -> FloatArray | None:
+        P = bodies[bn].points
+        i = vertex_index(bn, p)
+        for k in (i - 1, i + 1):
+            if 0 <= k < len(P) and _parallel(_unit(P[k] - P[i]), a):
+                return P[k] - P[i]
+        return None
+
+    def boss_width(bn: str, a: FloatArray, p: FloatArray) -> float:
+        key = (bn, a.tobytes(), p.tobytes())
+        if key not in wcache:
+            wcache[key] = _boss_width(bn, a, p)
+        return wcache[key]
+
+    def _boss_width(bn: str, a: FloatArray, p: FloatArray) -> float:
+        s = secs[bn]
+        seg = axial_segment(bn, a, p)
+        if seg is None:
+            f = local_frame(bn, p)
+            # wider than the link: faces of a slightly tilted link would otherwise be nearly
+            # coplanar with the boss's end faces (sliver faces the mesher cannot close)
+            return par.boss_width_factor * s.extent(f[1], f[2], a)
+        # axial joint (the body runs along the axis): the section's size, but at most half
+        # the axial segment, so that a boss at its other end (the five-bar base's R_S5 and
+        # S2 lie on one axis line) keeps its own half
+        return min(s.size, 0.5 * float(np.linalg.norm(seg)))
+
     def place(flip: frozenset[str]):
         """Bosses, surfaces and vertex offsets with the stacking sides of ``flip`` mirrored."""
         keys: list[str] = []
@@ -376,36 +442,6 @@ def layout_solids(topo: Topology, spec: StructureSpec, par: SolidParams = DEFAUL
         surfaces: dict[tuple[str, str], Surface] = {}
         bosses: dict[str, list[Boss]] = {b: [] for b in bodies}
         moved: dict[str, dict[int, FloatArray]] = {b: {} for b in bodies}
-
-        def vertex_index(bn: str, p: FloatArray) -> int:
-            return int(np.argmin(np.linalg.norm(bodies[bn].points - p, axis=1)))
-
-        def local_frame(bn: str, p: FloatArray) -> FloatArray:
-            b = bodies[bn]
-            i = min(vertex_index(bn, p), len(b.points) - 2)
-            return _frame(b.points[i + 1] - b.points[i], b.orientation)
-
-        def axial_segment(bn: str, a: FloatArray, p: FloatArray) -> FloatArray | None:
-            """The body's segment leaving ``p`` along ±a (vector from p), if any."""
-            P = bodies[bn].points
-            i = vertex_index(bn, p)
-            for k in (i - 1, i + 1):
-                if 0 <= k < len(P) and _parallel(_unit(P[k] - P[i]), a):
-                    return P[k] - P[i]
-            return None
-
-        def boss_width(bn: str, a: FloatArray, p: FloatArray) -> float:
-            s = secs[bn]
-            seg = axial_segment(bn, a, p)
-            if seg is None:
-                f = local_frame(bn, p)
-                # wider than the link: faces of a slightly tilted link would otherwise be nearly
-                # coplanar with the boss's end faces (sliver faces the mesher cannot close)
-                return par.boss_width_factor * s.extent(f[1], f[2], a)
-            # axial joint (the body runs along the axis): the section's size, but at most half
-            # the axial segment, so that a boss at its other end (the five-bar base's R_S5 and
-            # S2 lie on one axis line) keeps its own half
-            return min(s.size, 0.5 * float(np.linalg.norm(seg)))
 
         for ci, (p, js) in enumerate(clusters):
             slv = [sleeves[j.name] for j in js if j.name in sleeves]
@@ -514,7 +550,7 @@ def layout_solids(topo: Topology, spec: StructureSpec, par: SolidParams = DEFAUL
                         # larger bore (no ligament between two bores of one body)
                         d0 = max(
                             (placed[n][0] + par.bore_gap * max(r, placed[n][0]))
-                            / max(float(np.linalg.norm(np.cross(a0, placed[n][1]))), 1e-3)
+                            / max(_cross_norm(a0, placed[n][1]), 1e-3)
                             for n in first
                         )
                     # A body already holding a boss at this point keeps its new boss next to its
@@ -555,8 +591,7 @@ def layout_solids(topo: Topology, spec: StructureSpec, par: SolidParams = DEFAUL
         # slide (the piston: cylinder at S, rod at A, both offset along Y) moves with them,
         # interpolated along the chain, so the piston stays straight and its gland coaxial
         def other_offset(bn: str, p: FloatArray) -> tuple[FloatArray, float] | None:
-            P = bodies[bn].points
-            s_ = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))])
+            s_ = arc[bn]
             i = vertex_index(bn, p)
             cand = [(abs(s_[k] - s_[i]), v) for k, v in moved[bn].items() if k != i and np.any(v)]
             return None if not cand else min(cand, key=lambda c: c[0])[::-1]

@@ -80,7 +80,13 @@ def test_multiple_rhs_residual_and_agreement(system, method):
 
 def test_auto_choice(system, monkeypatch):
     _, K, _, _ = system
-    # a few-MB factor: direct when memory is plentiful ...
+    # a small system goes to SuperLU whatever the memory (its per-call cost is lowest) ...
+    assert K.shape[0] < solvers.SMALL_SYSTEM
+    monkeypatch.setattr(solvers, "available_memory", lambda: 1 << 20)
+    assert solvers.choose(K, "auto") == "superlu"
+    # ... a larger one (the size threshold lowered below K's) to PARDISO when its few-MB
+    # factor fits in memory ...
+    monkeypatch.setattr(solvers, "SMALL_SYSTEM", 10)
     assert solvers.estimate_factor_bytes(K) < 1 << 30
     monkeypatch.setattr(solvers, "available_memory", lambda: 64 << 30)
     assert solvers.choose(K, "auto") == "pardiso"
@@ -119,5 +125,5 @@ def test_analyse_gives_same_answer_with_every_backend(system):
     assert np.abs(u["pardiso"] - u["superlu"]).max() < 1e-10 * scale
     assert np.abs(u["amg"] - u["superlu"]).max() < 1e-6 * scale
     sol = analyse(model, solver="auto")
-    assert sol.solver["method"] in ("pardiso", "amg")
+    assert sol.solver["method"] == "superlu"  # a small system (solvers.SMALL_SYSTEM)
     assert np.abs(sol.displacement - u["superlu"]).max() < 1e-6 * scale

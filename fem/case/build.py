@@ -23,6 +23,7 @@ from fem.model import (
     DistributingCoupling,
     Gravity,
     KinematicCoupling,
+    LoadCase,
     Model,
     NodalLoad,
     Part,
@@ -104,7 +105,7 @@ def build_model(case: Case, path: Path, lines: dict, mesh: MeshData | None = Non
     if case.output.tip is not None:
         names.node_set(case.output.tip, ("output", "tip"))  # must resolve: an error otherwise
     kin, dist = _couplings(case, names, points)
-    loads, gravity = _loads(case, names, points, parts)
+    loads, gravity = _loads(case.loads, names, points, parts)
     return Model(
         points,
         parts,
@@ -117,6 +118,7 @@ def build_model(case: Case, path: Path, lines: dict, mesh: MeshData | None = Non
         _connectors(case, names),
         loads,
         gravity,
+        _load_cases(case, names, points, parts),
     )
 
 
@@ -257,12 +259,23 @@ def _connectors(case: Case, names: Names) -> tuple[Connector, ...]:
     return tuple(out)
 
 
-def _loads(case: Case, names: Names, points: np.ndarray, parts: tuple[Part, ...]):
+def _load_cases(
+    case: Case, names: Names, points: np.ndarray, parts: tuple[Part, ...]
+) -> tuple[LoadCase, ...]:
+    """``load_cases:`` of the case, each resolved like the step's ``loads:``."""
+    out = []
+    for k, lc in enumerate(case.load_cases):
+        loads, gravity = _loads(lc.loads, names, points, parts, ("load_cases", k, "loads"))
+        out.append(LoadCase(lc.name, loads, gravity))
+    return tuple(out)
+
+
+def _loads(specs, names: Names, points: np.ndarray, parts: tuple[Part, ...], at=("loads",)):
     loads: list = []
     gravity = None
     solid_cells = [p.cells[:, :4] for p in parts if FAMILIES[p.kind].is_solid]
-    for i, ld in enumerate(case.loads):
-        loc = ("loads", i)
+    for i, ld in enumerate(specs):
+        loc = (*at, i)
         name = ld.name or f"load[{i}]"
         if ld.type == "gravity":
             if gravity is not None:

@@ -244,6 +244,14 @@ class CameraSpec(Strict):
         return self
 
 
+class LoadCaseSpec(Strict):
+    """One more load case on the same model: its own loads, the same supports (their
+    prescribed values too), solved on the step's factorisation and reported by name."""
+
+    name: str = F(doc="load case name, used in results.json and the report", example="lateral")
+    loads: list[LoadSpec] = F(doc="its loads, as under loads:", min_length=1)
+
+
 class OutputSpec(Strict):
     """What the run reports and draws."""
 
@@ -262,6 +270,11 @@ class OutputSpec(Strict):
         gt=0,
     )
     camera: CameraSpec = F(CameraSpec(), doc="the view of the images")
+    tip_stiffness: bool = F(
+        True,
+        doc="with output.tip: the tip's compliance and stiffness matrices from unit loads on "
+        "the step's factorisation (6×6 at a 6-DOF tip, 3×3 at a set of solid nodes)",
+    )
 
 
 class SolverSpec(Strict):
@@ -291,8 +304,19 @@ class Case(Strict):
     connectors: list[ConnectorSpec] = F([], doc="joints between reference points")
     supports: list[SupportSpec] = F([], doc="fixed / prescribed components")
     loads: list[LoadSpec] = F([], doc="loads of the one static step")
+    load_cases: list[LoadCaseSpec] = F(
+        [], doc="more load cases, each solved on the step's factorisation (see load_cases)"
+    )
     output: OutputSpec = F(OutputSpec(), doc="tip and pictures (see output)")
     solver: SolverSpec = F(SolverSpec(), doc="solver choice (see solver)")
+
+    @model_validator(mode="after")
+    def _load_case_names(self):
+        seen = [lc.name for lc in self.load_cases]
+        twice = sorted({n for n in seen if seen.count(n) > 1})
+        if twice:
+            raise ValueError(f"load case names repeat: {', '.join(twice)}; give each its own")
+        return self
 
 
 def parse(data: Any, path: Path, lines: dict) -> Case:

@@ -20,11 +20,12 @@ equilibrium ``K u + Cᵀ λ = f`` gives ``λ_S = −r_S + A_SSᵀ λ_S``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as la
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from fem.constraints import connectors as conn
 from fem.dofs import COMPONENTS, DofMap
@@ -79,6 +80,9 @@ class Elimination:
     retained0: np.ndarray | None = None
     n_stage0: int = 0
     equations: tuple[ConnectorEquations, ...] = ()
+    # the LU factors of the connector multiplier system (built once, used by every load
+    # case and by the connector forces): not data, so neither compared nor shown
+    _lu: dict = field(default_factory=dict, compare=False, repr=False)
 
     def expand(self, ur: np.ndarray) -> np.ndarray:
         """Full DOF vector ``(n_dofs,)`` from reduced ``(n_retained,)``: u = T ū + g."""
@@ -94,11 +98,14 @@ class Elimination:
         """
         if not self.equations:
             return []
-        E0 = sp.vstack([sp.csr_matrix(e.D) @ self.T0[e.end_dofs] for e in self.equations])
-        piv = np.concatenate([e.pivots for e in self.equations])
-        pos0 = np.searchsorted(self.retained0, piv)
-        M = E0.tocsc()[:, pos0].toarray()
-        mu = np.linalg.solve(M.T, -(self.T0.T @ r)[pos0])
+        if "M" not in self._lu:
+            E0 = sp.vstack([sp.csr_matrix(e.D) @ self.T0[e.end_dofs] for e in self.equations])
+            piv = np.concatenate([e.pivots for e in self.equations])
+            pos0 = np.searchsorted(self.retained0, piv)
+            # sparse LU: M is as large as the connectors' locked components (~10³ on a robot)
+            self._lu["M"] = spla.splu(E0.tocsc()[:, pos0].T.tocsc())
+            self._lu["pos0"] = pos0
+        mu = self._lu["M"].solve(-(self.T0.T @ r)[self._lu["pos0"]])
         split = np.cumsum([e.pivots.size for e in self.equations])[:-1]
         return np.split(mu, split)
 
@@ -118,7 +125,8 @@ class Elimination:
         return out
 
     def multipliers(self, r: np.ndarray) -> np.ndarray:
-        """Row multipliers λ ``(n_dofs,)`` (non-zero on slaves) from the full residual ``r``.
+        """Row multipliers λ ``(n_dofs,)`` (non-zero on slaves) from the full residual ``r``
+        (or ``(n_dofs, k)`` from k residuals at once).
 
         The force a constraint applies on its slave DOF ``s`` is ``−λ_s`` and on a master
         ``m`` it is ``+A[s, m] λ_s``; for a support row ``−λ_s`` is the reaction.  Support
@@ -141,11 +149,13 @@ class Elimination:
 def _chain_multipliers(A: sp.csr_matrix, slaves: np.ndarray, r: np.ndarray) -> np.ndarray:
     """Solve ``λ_S = −r_S + (Aᵀ λ)_S`` by substitution (terminates: the rows form a DAG)."""
     n = r.shape[0]
-    lam = np.zeros(n)
+    lam = np.zeros(r.shape)  # (n,) or (n, k): k residuals at once
     lam[slaves] = -r[slaves]
     At = A.T.tocsr()
     is_slave = np.zeros(n, bool)
     is_slave[slaves] = True
+    if r.ndim == 2:
+        is_slave = is_slave[:, None]
     base = lam.copy()
     for _ in range(64):
         new = base + (At @ lam) * is_slave
@@ -352,13 +362,20 @@ def eliminate(model: Model, dm: DofMap) -> Elimination:
         D = conn.relative_motion_matrix(X[c.a], X[c.b], R)[locked]  # (k, 12)
         end_dofs = np.concatenate([dm.offset[c.a] + np.arange(6), dm.offset[c.b] + np.arange(6)])
         # Equations D [u_a; u_b] = 0 in the retained DOFs: E ū = −D g_ends.
-        Es = (sp.csr_matrix(D) @ T[end_dofs]).tocsr()
-        Es.eliminate_zeros()
-        cols = np.unique(Es.indices)
-        E = Es[:, cols].toarray()  # (k, n_cols): only the columns the equations touch
+        # E: the (k, n_cols) block of the columns the equations touch (exact zeros dropped),
+        # from the ends' rows of T compressed to the columns they hold (a dense 12 × few)
+        Tsub = T[end_dofs]
+        tc = np.unique(Tsub.indices)
+        Tl = np.zeros((12, tc.size))
+        row_of = np.repeat(np.arange(12), np.diff(Tsub.indptr))
+        np.add.at(Tl, (row_of, np.searchsorted(tc, Tsub.indices)), Tsub.data)
+        El = D @ Tl
+        nz = np.any(El != 0.0, axis=0)
+        cols, E = tc[nz], El[:, nz]
         rhs = -D @ g[end_dofs]
-        b_cols = np.unique(T[end_dofs[6:]].indices)
-        piv_l = _pick_pivots(E, np.isin(cols, b_cols), where, c, dm, end_dofs, owner_of, names)
+        on_b = np.zeros(tc.size, bool)  # columns end b's DOFs hold (structurally)
+        on_b[np.searchsorted(tc, Tsub.indices[Tsub.indptr[6] :])] = True
+        piv_l = _pick_pivots(E, on_b[nz], where, c, dm, end_dofs, owner_of, names)
         piv = cols[piv_l]
         rest_l = np.setdiff1d(np.arange(cols.size), piv_l)
         rest = cols[rest_l]

@@ -132,6 +132,41 @@ def _beam_stiffness(part: Part, X: np.ndarray) -> np.ndarray:
     return beam.beam_stiffness(X, E=m.E, G=m.G, **s.stiffness_props(), orientation=part.orientation)
 
 
+def beam_parts_stiffness(parts: list[Part], points: np.ndarray) -> np.ndarray:
+    """Stiffness ``(Σ n_cells, 12, 12)`` of several beam parts in one vectorised call
+    (cells in part order): many small parts (a robot's links) would otherwise cost one
+    call each, and a few thousand DOFs are solved in milliseconds."""
+    X = points[np.concatenate([p.cells for p in parts])]
+    counts = [p.cells.shape[0] for p in parts]
+
+    def per_cell(values):
+        return np.repeat(np.array([np.inf if v is None else v for v in values], float), counts)
+
+    props = {
+        k: per_cell([p.section.stiffness_props()[k] for p in parts])
+        for k in ("A", "Iy", "Iz", "J", "Avy", "Avz")
+    }
+    orient = np.repeat(np.array([np.asarray(p.orientation, float) for p in parts]), counts, axis=0)
+    return beam.beam_stiffness(
+        X,
+        E=per_cell([p.material.E for p in parts]),
+        G=per_cell([p.material.G for p in parts]),
+        **props,
+        orientation=orient,
+    )
+
+
+def beam_parts_body_load(
+    parts: list[Part], points: np.ndarray, acceleration: np.ndarray
+) -> np.ndarray:
+    """Body load ``(Σ n_cells, 12)`` of several beam parts in one call (cells in part order)."""
+    X = points[np.concatenate([p.cells for p in parts])]
+    counts = [p.cells.shape[0] for p in parts]
+    rho_a = np.repeat([p.material.density * p.section.A for p in parts], counts)
+    orient = np.repeat(np.array([np.asarray(p.orientation, float) for p in parts]), counts, axis=0)
+    return beam.beam_body_load(X, rho_a, acceleration, orient)
+
+
 def _beam_body_load(part: Part, X: np.ndarray, acceleration: np.ndarray) -> np.ndarray:
     rho_a = part.material.density * part.section.A
     return beam.beam_body_load(X, rho_a, acceleration, part.orientation)

@@ -17,6 +17,7 @@ import numpy as np
 from fem import plausibility
 from fem.model import Model, NodalLoad
 from fem.solve.analysis import Solution, resultant
+from fem.solve.compliance import tip_stiffness, tip_stiffness_results
 from fem.solve.energy import compliance_budget
 
 RESULT_KEYS: dict[str, tuple[str, str]] = {
@@ -35,7 +36,8 @@ RESULT_KEYS: dict[str, tuple[str, str]] = {
     "stiffness_along_load_N_per_mm": ("N/mm", "|F|² / (F·δ): stiffness along the load direction"),
     "von_mises_peak_MPa": (
         "MPa",
-        "largest von Mises stress of the model (node-averaged for solids)",
+        "largest von Mises stress of the model (node-averaged for solids); null in a "
+        "stiffness-only run (api: run(stresses=False), maps, sweeps)",
     ),
     "von_mises_peak_by_part_MPa": ("MPa", "{part: peak von Mises}"),
     "von_mises_integration_point_peak_by_part_MPa": (
@@ -118,6 +120,25 @@ RESULT_KEYS: dict[str, tuple[str, str]] = {
         "{...}, total_mm, tip_displacement_along_load_mm, closure_error}: the displacement along "
         "the load carried by each part and elastic joint, 2 U_i / |F| (F·δ = 2U)",
     ),
+    "tip_stiffness": (
+        "N/mm, N·mm/rad",
+        "with output.tip (and output.tip_stiffness): {dofs (6 or 3), free_components (those "
+        "no support fixes at the tip), compliance (m×m, [u θ] order; mm, rad, N, N·mm), "
+        "stiffness (of the free components), symmetry_error, positive_definite, "
+        "principal_translational_N_per_mm (eigenvalues of C_tt⁻¹, ascending) and _directions, "
+        "principal_rotational_Nmm_per_rad and _axes, scaled_eigenvalues_N_per_mm (of S K S, "
+        "rotations at length_scale_mm), direction (the tip force's), along_load_N_per_mm "
+        "1/(aᵀC_tt a), force_over_displacement_N_per_mm 1/|C_tt a| (the paper's K without "
+        "gravity), lateral_directions, lateral_N_per_mm}: from unit loads at the tip on the "
+        "step's factorisation",
+    ),
+    "load_cases": (
+        "mm, N, N/mm, MPa",
+        "{name: {tip_displacement_mm, tip_displacement_magnitude_mm, load_N, "
+        "stiffness_N_per_mm, von_mises_peak_MPa, von_mises_peak_by_part_MPa, reaction_sum_N, "
+        "residual, equilibrium_error}}: the case's load_cases, each on the step's "
+        "factorisation",
+    ),
     "images": (
         "",
         "{files, deformation_scale, camera}: the pictures of the run and how they were drawn "
@@ -161,7 +182,7 @@ class Results:
     load_N: list[float] | None
     stiffness_N_per_mm: float | None
     stiffness_along_load_N_per_mm: float | None
-    von_mises_peak_MPa: float
+    von_mises_peak_MPa: float | None
     von_mises_peak_by_part_MPa: dict[str, float]
     von_mises_integration_point_peak_by_part_MPa: dict[str, float]
     yield_utilisation_by_part: dict[str, float]
@@ -294,6 +315,67 @@ def force_only(model: Model, sol: Solution, tip: str | None) -> dict[str, Any]:
     return out
 
 
+def tip_stiffness_entry(model: Model, sol: Solution, tip: str | None) -> dict[str, Any]:
+    """``{"tip_stiffness": …}`` when the run loaded the tip with unit loads, else {}."""
+    if tip is None or sol.unit_responses is None:
+        return {}
+    nodes = tip_nodes(model, tip)
+    F = sum(
+        (
+            ld.total[:3]
+            for ld in model.loads
+            if isinstance(ld, NodalLoad) and np.array_equal(np.sort(ld.nodes), np.sort(nodes))
+        ),
+        np.zeros(3),
+    )
+    X = model.points
+    L = float(np.max(X.max(axis=0) - X.min(axis=0))) or 1.0
+    ts = tip_stiffness(sol.unit_loads, sol.unit_responses, F if np.any(F) else None, L)
+    return {"tip_stiffness": tip_stiffness_results(ts)}
+
+
+def load_case_results(model: Model, sol: Solution, tip: str | None) -> dict[str, Any]:
+    """``{"load_cases": {name: …}}`` of the model's load cases (see RESULT_KEYS)."""
+    if not sol.load_cases:
+        return {}
+    out = {}
+    nodes = None if tip is None else tip_nodes(model, tip)
+    for lc in model.load_cases:
+        c = sol.load_cases[lc.name]
+        peaks = {n: s.peak_von_mises for n, s in c.stresses.items()}
+        entry: dict[str, Any] = {}
+        if nodes is not None:
+            d = c.displacement[nodes].mean(axis=0)
+            F = sum(
+                (
+                    ld.total[:3]
+                    for ld in lc.loads
+                    if isinstance(ld, NodalLoad)
+                    and np.array_equal(np.sort(ld.nodes), np.sort(nodes))
+                ),
+                np.zeros(3),
+            )
+            mag = float(np.linalg.norm(d))
+            entry.update(
+                tip_displacement_mm=d.tolist(),
+                tip_displacement_magnitude_mm=mag,
+                load_N=F.tolist(),
+                stiffness_N_per_mm=float(np.linalg.norm(F) / mag)
+                if np.any(F) and mag > 0
+                else None,
+            )
+        reac = resultant(sol.dofmap, model.points, c.reactions)
+        entry.update(
+            von_mises_peak_MPa=max(peaks.values()) if peaks else None,
+            von_mises_peak_by_part_MPa=peaks,
+            reaction_sum_N=reac[:3].tolist(),
+            residual=c.checks["residual"],
+            equilibrium_error=c.checks["equilibrium_error"],
+        )
+        out[lc.name] = entry
+    return {"load_cases": out}
+
+
 def reactions_by_support(model: Model, sol: Solution) -> dict[str, list[float]]:
     """``{support: (6,)}`` force and moment about the origin of each support's reactions.
 
@@ -380,7 +462,7 @@ def build_results(
     return Results(
         case=name,
         **tipq,
-        von_mises_peak_MPa=max(peaks.values()),
+        von_mises_peak_MPa=max(peaks.values()) if peaks else None,
         von_mises_peak_by_part_MPa=peaks,
         von_mises_integration_point_peak_by_part_MPa={
             n: s.qp_peak for n, s in sol.stresses.items()
@@ -408,7 +490,11 @@ def build_results(
         warnings=[*(warnings or []), *plausibility.result_warnings(model, umax, utilisation)],
         connector_forces=sol.connector_forces if connectors else None,
         connector_motion=sol.connector_motion if connectors else None,
-        extra=force_only(model, sol, tip),
+        extra={
+            **force_only(model, sol, tip),
+            **tip_stiffness_entry(model, sol, tip),
+            **load_case_results(model, sol, tip),
+        },
         reaction_by_support=reactions_by_support(model, sol),
         principal_stress_range_by_part_MPa={
             n: list(st.principal_range) for n, st in sol.stresses.items()

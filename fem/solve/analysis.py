@@ -8,7 +8,7 @@ origin), and diagnoses mechanisms instead of returning garbage.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -19,11 +19,12 @@ from fem.constraints import connectors as conn
 from fem.constraints.elimination import Elimination, eliminate
 from fem.dofs import DofMap
 from fem.errors import InputError, SolverError
-from fem.model import Model, NodalLoad, SurfaceLoad
+from fem.model import LoadCase, Model, NodalLoad, SurfaceLoad
 from fem.progress import Timer, null_timer
 from fem.solve import mechanism, solvers
 
 CHUNK_CELLS = 40_000  # cells per assembly chunk: bounds the (chunk, m, m) work arrays
+FLUSH_ENTRIES = 4_000_000  # pending element-matrix entries before they go into K
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,11 @@ class Solution:
         checks: ``{"residual": ..., "equilibrium_error": ..., "energy_mJ": ...}``.
         u_gravity: ``(n_dofs,)`` displacement under gravity alone (when the model has gravity
             and other loads), so ``u - u_gravity`` is the response to the other loads.
+        load_cases: ``{name: LoadCaseSolution}`` of :attr:`Model.load_cases`, solved on the
+            same factorisation.
+        unit_loads: ``(n_dofs, k)`` sparse load columns of ``analyse(unit_loads=…)``.
+        unit_responses: ``(n_dofs, k)`` displacement under each of them (mm, rad per N or
+            N·mm), prescribed values excluded: flexibility columns.
     """
 
     model: Model
@@ -59,6 +65,26 @@ class Solution:
     solver: dict
     timings: dict
     u_gravity: np.ndarray | None = None
+    load_cases: dict = field(default_factory=dict)
+    unit_loads: sp.csr_matrix | None = None
+    unit_responses: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class LoadCaseSolution:
+    """One more load case of the same model (:class:`fem.model.LoadCase`), same fields as
+    :class:`Solution` (``(n_dofs,)`` vectors, ``(n_nodes, 3)`` fields)."""
+
+    name: str
+    u: np.ndarray
+    f: np.ndarray
+    reactions: np.ndarray
+    displacement: np.ndarray
+    rotation: np.ndarray
+    stresses: dict
+    connector_forces: dict
+    connector_motion: dict
+    checks: dict
 
 
 def build_dofmap(model: Model) -> DofMap:
@@ -79,28 +105,79 @@ def assemble(
 ) -> tuple[sp.csr_matrix, np.ndarray]:
     """Global stiffness ``(n_dofs, n_dofs)`` N/mm and gravity load ``(n_dofs,)`` N.
 
-    Cells are processed in chunks of ``CHUNK_CELLS`` and each chunk's CSR is added to K,
-    which bounds the element-matrix work arrays (measured at 1M DOFs: merging all chunks
-    in one COO pass instead was no faster and took 3 GiB more).
+    Cells are processed in chunks of ``CHUNK_CELLS``, and element matrices are turned into
+    CSR and added to K whenever ``FLUSH_ENTRIES`` of them are pending, which bounds the
+    work arrays (measured at 1M DOFs: merging all chunks in one COO pass instead was no
+    faster and took 3 GiB more).  Small models go in one pass, their beam parts in one
+    vectorised call (a robot's two dozen links would otherwise cost two dozen of each).
     """
     timer = timer or null_timer()
     n = dm.n_dofs
     K = _connector_springs(model, dm)
     fg = np.zeros(n)
     acc = None if model.gravity is None else np.asarray(model.gravity.acceleration, float)
+    pending: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def flush(K):
+        by_m: dict[int, list] = {}
+        for ke, dofs in pending:
+            by_m.setdefault(dofs.shape[1], []).append((ke, dofs))
+        for blocks in by_m.values():
+            ke = np.concatenate([b[0] for b in blocks])
+            dofs = np.concatenate([b[1] for b in blocks])
+            K = K + assemble_matrix(ke, dofs, n)
+        pending.clear()
+        return K
+
+    beams = [p for p in model.parts if p.kind == "beam2"]
+    grouped = len(beams) > 1 and sum(p.cells.shape[0] for p in beams) <= CHUNK_CELLS
+    if grouped:
+        cells = np.concatenate([p.cells for p in beams])
+        dofs = dm.element_dofs(cells, 6)
+        pending.append((elements.beam_parts_stiffness(beams, model.points), dofs))
+        if acc is not None:
+            fg += assemble_vector(elements.beam_parts_body_load(beams, model.points, acc), dofs, n)
     for part in model.parts:
+        if grouped and part.kind == "beam2":
+            continue
         nc = elements.n_comp(part)
         for s in range(0, part.cells.shape[0], CHUNK_CELLS):
             cells = part.cells[s : s + CHUNK_CELLS]
             X = model.points[cells]
             dofs = dm.element_dofs(cells, nc)
-            K = K + assemble_matrix(elements.stiffness(part, X), dofs, n)
+            pending.append((elements.stiffness(part, X), dofs))
+            if sum(k.size for k, _ in pending) >= FLUSH_ENTRIES:
+                K = flush(K)  # a big chunk goes at once: no two chunks' matrices alive
             if acc is not None:
                 fg += assemble_vector(elements.body_load(part, X, acc), dofs, n)
-    K = sp.csr_matrix(K)
+    K = sp.csr_matrix(flush(K))
     K.sum_duplicates()
     K.sort_indices()
     return K, fg
+
+
+def gravity_vector(model: Model, dm: DofMap, acceleration) -> np.ndarray:
+    """Body load ``(n_dofs,)`` N of every part under ``acceleration`` ``(3,)`` mm/s²."""
+    fg = np.zeros(dm.n_dofs)
+    acc = np.asarray(acceleration, float)
+    for part in model.parts:
+        nc = elements.n_comp(part)
+        for s in range(0, part.cells.shape[0], CHUNK_CELLS):
+            cells = part.cells[s : s + CHUNK_CELLS]
+            fg += assemble_vector(
+                elements.body_load(part, model.points[cells], acc),
+                dm.element_dofs(cells, nc),
+                dm.n_dofs,
+            )
+    return fg
+
+
+def load_case_vector(model: Model, dm: DofMap, lc: LoadCase) -> np.ndarray:
+    """Applied load ``(n_dofs,)`` N of one :class:`fem.model.LoadCase`."""
+    f = load_vector(model, dm, lc.loads)
+    if lc.gravity is not None:
+        f += gravity_vector(model, dm, lc.gravity.acceleration)
+    return f
 
 
 def _connector_springs(model: Model, dm: DofMap) -> sp.csr_matrix:
@@ -124,10 +201,11 @@ def reduce_matrix(K: sp.csr_matrix, el: Elimination) -> sp.csr_matrix:
     return Kr
 
 
-def load_vector(model: Model, dm: DofMap) -> np.ndarray:
-    """Applied point and surface loads ``(n_dofs,)`` (gravity comes from :func:`assemble`)."""
+def load_vector(model: Model, dm: DofMap, loads_=None) -> np.ndarray:
+    """Applied point and surface loads ``(n_dofs,)`` of the model's step (or of ``loads_``);
+    gravity comes from :func:`assemble` / :func:`gravity_vector`."""
     f = np.zeros(dm.n_dofs)
-    for ld in model.loads:
+    for ld in model.loads if loads_ is None else loads_:
         if isinstance(ld, NodalLoad):
             f += loads.nodal_load(dm, ld)
         elif isinstance(ld, SurfaceLoad):
@@ -171,17 +249,28 @@ def rigid_body_modes(dm: DofMap, X: np.ndarray) -> np.ndarray:
 
 
 def analyse(
-    model: Model, solver: str = "auto", timer: Timer | None = None, rtol: float = 1e-10
+    model: Model,
+    solver: str = "auto",
+    timer: Timer | None = None,
+    rtol: float = 1e-10,
+    unit_loads: sp.spmatrix | None = None,
+    recover_stresses: bool = True,
 ) -> Solution:
-    """Run the linear static analysis of ``model``.
+    """Run the linear static analysis of ``model``: its step, its load cases
+    (:attr:`Model.load_cases`) and the columns of ``unit_loads``, all on one factorisation.
 
     Args:
         solver: ``auto``, ``pardiso``, ``amg`` or ``superlu`` (see :mod:`fem.solvers`).
         rtol: relative residual of the iterative (AMG-CG) path.
+        unit_loads: ``(n_dofs, k)`` load columns (e.g. 1 N or 1 N·mm on one DOF each) whose
+            responses are flexibility columns (:attr:`Solution.unit_responses`; the 6×6 tip
+            compliance of :mod:`fem.solve.compliance`).
+        recover_stresses: False skips the stress recovery (stiffness-only runs: maps,
+            sweeps); ``stresses`` is then empty. Residual and equilibrium are still checked.
 
     Raises:
         MechanismError: the constrained model can move without strain (names parts/joints).
-        SolverError: the residual or equilibrium check fails.
+        SolverError: the residual or equilibrium check of any load case fails.
     """
     timer = timer or null_timer()
     dm = build_dofmap(model)
@@ -189,10 +278,12 @@ def analyse(
     with timer.stage("assemble", f"{n_el:,} elements, {dm.n_dofs:,} DOFs"):
         K, fg = assemble(model, dm, timer)
         f = fg + load_vector(model, dm)
+        f_cases = {lc.name: load_case_vector(model, dm, lc) for lc in model.load_cases}
     with timer.stage("constraints"):
         el = eliminate(model, dm)
         Kr = reduce_matrix(K, el)
-        fr = el.T.T @ (f - K @ el.g)
+        Kg = K @ el.g
+        fr = el.T.T @ (f - Kg)
     if Kr.shape[0] == 0:
         raise InputError("every DOF is constrained: nothing to solve")
 
@@ -205,31 +296,68 @@ def analyse(
         except SolverError:
             mechanism.diagnose(model, dm, el, K, Kr)  # raises MechanismError if it finds one
             raise
-    with timer.stage("solve"):
+    E = sp.csr_matrix((dm.n_dofs, 0)) if unit_loads is None else sp.csr_matrix(unit_loads)
+    if E.shape[0] != dm.n_dofs:
+        raise ValueError(f"unit_loads must have {dm.n_dofs} rows, got {E.shape[0]}")
+    n_units = E.shape[1]
+    with timer.stage("solve", _solve_note(len(f_cases), n_units)):
         ur = _solve_and_probe(model, dm, el, K, Kr, fr, fac)
-        u_gravity = None
-        if model.gravity is not None and (model.loads or np.any(el.g)):
-            # the gravity load case alone, on the same factorisation: sag is not stiffness,
-            # so results can give K from the other loads alone (u − u_gravity)
-            u_gravity = el.T @ fac.solve(el.T.T @ fg)
-    u = el.expand(ur)
+        # the other right-hand sides in one block on the same factorisation: gravity alone
+        # (sag is not stiffness, so results give K from the other loads alone, u − u_gravity),
+        # the load cases (each with the supports' prescribed values) and the unit loads
+        # (flexibility columns: no prescribed values)
+        cols = []
+        sag = model.gravity is not None and (model.loads or np.any(el.g))
+        if sag:
+            cols.append((el.T.T @ fg)[:, None])
+        col_of = {}
+        for name, fc in f_cases.items():
+            col_of[name] = sum(c.shape[1] for c in cols)
+            cols.append((el.T.T @ (fc - Kg))[:, None])
+        if n_units:
+            cols.append((el.T.T @ E).toarray())
+        Z = fac.solve(np.hstack(cols)) if cols else np.zeros((Kr.shape[0], 0))
+        Z = Z.reshape(Kr.shape[0], -1)
+        u_gravity = el.T @ Z[:, 0] if sag else None
+    # an iterative solve is only as good as its tolerance; a direct one must be ~exact
+    tol = max(1e-6, 10 * rtol) if fac.method == "amg" else 1e-6
+    acc = None if model.gravity is None else model.gravity.acceleration
     with timer.stage("recover"):
-        r = K @ u - f
-        lam = el.multipliers(r)
-        reactions = _support_reactions(model, el, lam)
-        # an iterative solve is only as good as its tolerance; a direct one must be ~exact
-        tol = max(1e-6, 10 * rtol) if fac.method == "amg" else 1e-6
-        checks = _checks(model, dm, Kr, fr, ur, f, reactions, K, u, tol)
-        node, comp = dm.node_of_dof()
-        U = np.full((dm.n_nodes, 6), np.nan)
-        U[node, comp] = u[: node.size]
-        stresses = {}
-        for part in model.parts:
-            nc = elements.n_comp(part)
-            ue = U[part.cells][..., :nc]
-            acc = None if model.gravity is None else model.gravity.acceleration
-            stresses[part.name] = elements.stress(part, model.points[part.cells], ue, acc)
-        cf, cm = _connector_results(model, el, r, U)
+        u = el.expand(ur)
+        main = _recover(model, dm, el, K, Kr, f, fr, ur, u, tol, acc, recover_stresses)
+        cases = {}
+        for lc in model.load_cases:
+            z = Z[:, col_of[lc.name]]
+            fc = f_cases[lc.name]
+            uc = el.expand(z)
+            lacc = None if lc.gravity is None else lc.gravity.acceleration
+            try:
+                rec = _recover(
+                    model,
+                    dm,
+                    el,
+                    K,
+                    Kr,
+                    fc,
+                    el.T.T @ (fc - Kg),
+                    z,
+                    uc,
+                    tol,
+                    lacc,
+                    recover_stresses,
+                )
+            except SolverError as exc:
+                raise SolverError(f"load case {lc.name!r}: {exc}") from None
+            reac, Uc, st, cf_, cm_, ch = rec
+            cases[lc.name] = LoadCaseSolution(
+                lc.name, uc, fc, reac, Uc[:, :3].copy(), Uc[:, 3:].copy(), st, cf_, cm_, ch
+            )
+        unit_u = None
+        if n_units:
+            Zu = Z[:, Z.shape[1] - n_units :]
+            unit_u = el.T @ Zu
+            _unit_checks(model, dm, el, K, Kr, E, Zu, unit_u, tol)
+    reactions, U, stresses, cf, cm, checks = main
     info = {"method": fac.method, **{k: v for k, v in fac.info.items() if k != "rtol"}}
     info["check_tolerance"] = tol  # the residual the self-check demanded
     return Solution(
@@ -248,7 +376,58 @@ def analyse(
         info,
         dict(timer.timings),
         u_gravity,
+        cases,
+        E if n_units else None,
+        unit_u,
     )
+
+
+def _solve_note(n_cases: int, n_units: int) -> str:
+    parts = [f"{n_cases} more load case(s)"] if n_cases else []
+    parts += [f"{n_units} unit loads"] if n_units else []
+    return ", ".join(parts)
+
+
+def _recover(model, dm, el, K, Kr, f, fr, ur, u, tol, acc, recover_stresses):
+    """Reactions, nodal fields, stresses, connector results and the self-check of one load
+    vector ``f`` with its solution ``u``; raises SolverError when the check fails."""
+    r = K @ u - f
+    lam = el.multipliers(r)
+    reactions = _support_reactions(model, el, lam)
+    checks = _checks(model, dm, Kr, fr, ur, f, reactions, K, u, tol)
+    node, comp = dm.node_of_dof()
+    U = np.full((dm.n_nodes, 6), np.nan)
+    U[node, comp] = u[: node.size]
+    stresses = {}
+    if recover_stresses:
+        for part in model.parts:
+            nc = elements.n_comp(part)
+            ue = U[part.cells][..., :nc]
+            stresses[part.name] = elements.stress(part, model.points[part.cells], ue, acc)
+    cf, cm = _connector_results(model, el, r, U)
+    return reactions, U, stresses, cf, cm, checks
+
+
+def _unit_checks(model, dm, el, K, Kr, E, Zu, unit_u, tol) -> None:
+    """Residual and equilibrium of the unit-load columns, all columns at once."""
+    Fr = (el.T.T @ E).toarray()
+    res = np.linalg.norm(Kr @ Zu - Fr, axis=0) / np.maximum(np.linalg.norm(Fr, axis=0), 1e-300)
+    Ef = E.toarray()
+    reactions = _support_reactions(model, el, el.multipliers(K @ unit_u - Ef))
+    X = model.points
+    L = float(np.linalg.norm(X.max(axis=0) - X.min(axis=0))) or 1.0
+    scale = np.array([1, 1, 1, 1 / L, 1 / L, 1 / L])
+    eq = np.empty(E.shape[1])
+    for j in range(E.shape[1]):  # few columns (six); each resultant is vectorised
+        applied = resultant(dm, X, Ef[:, j]) * scale
+        total = applied + resultant(dm, X, reactions[:, j]) * scale
+        eq[j] = np.linalg.norm(total) / max(float(np.linalg.norm(applied)), 1e-300)
+    if not (np.all(res < tol) and np.all(eq < tol)):
+        raise SolverError(
+            f"self-check failed on the tip's unit loads: relative residual {res.max():.2e}, "
+            f"equilibrium error {eq.max():.2e} (both should be < {tol:.0e}); the model is "
+            "probably ill-conditioned — check for near-mechanisms (very soft connector springs)"
+        )
 
 
 def _solve_and_probe(model, dm, el, K, Kr, fr, fac) -> np.ndarray:

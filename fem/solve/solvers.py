@@ -52,12 +52,20 @@ def estimate_factor_bytes(K: sp.csr_matrix) -> int:
     return int(8 * 1.3 * fill * nnz_upper)
 
 
+# Below this many unknowns 'auto' takes SuperLU: measured on the beam ATHENA-1 (1,314
+# unknowns, 9 right-hand sides) SuperLU factors in 8 ms and solves in 1 ms, PARDISO in 7 ms
+# and 49 ms (its per-call overhead); maps and sweeps solve thousands of such models.
+SMALL_SYSTEM = 20_000
+
+
 def choose(K: sp.csr_matrix, method: Method = "auto") -> str:
     """The back-end that ``method`` resolves to for matrix ``K``."""
     if method != "auto":
         if method == "pardiso" and not _have_pardiso():
             raise SolverError("solver 'pardiso' requested but pypardiso/MKL is not installed")
         return method
+    if K.shape[0] < SMALL_SYSTEM:
+        return "superlu"
     if not _have_pardiso():
         return "superlu" if K.shape[0] < 200_000 else "amg"
     # 0.8 of the free memory: the estimate overstates matrices with dense constraint blocks
@@ -155,7 +163,15 @@ def factorize(
         f._impl = solver
         f._upper = upper
     elif m == "superlu":
-        f._impl = spla.splu(K.tocsc())
+        try:
+            f._impl = spla.splu(
+                K.tocsc(),
+                permc_spec="MMD_AT_PLUS_A",
+                diag_pivot_thresh=0.0,
+                options={"SymmetricMode": True},
+            )
+        except RuntimeError as exc:  # "Factor is exactly singular": a mechanism, diagnosed
+            raise SolverError(f"SuperLU factorisation failed: {exc}") from exc
     elif m == "amg":
         import pyamg
 
