@@ -160,14 +160,22 @@ def _section(spec: dict[str, Any]) -> Section:
 
 
 def _unit(v: FloatArray) -> FloatArray:
-    return np.asarray(v, float) / np.linalg.norm(v)
+    v = np.asarray(v, float)
+    return v / math.sqrt(v @ v)  # = np.linalg.norm (sqrt of the same dot), without its overhead
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """``a × b`` of two 3-vectors: the products and differences np.cross forms, in Python
+    floats (np.cross costs ~40 µs a call; a stiffness map lays out thousands of poses)."""
+    (a0, a1, a2), (b0, b1, b2) = a.tolist(), b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def _frame(d: FloatArray, orientation: FloatArray) -> FloatArray:
     """Rows x, y, z ``(3, 3)`` of a section frame: x = d, y = orientation made normal to x."""
     x = _unit(d)
     y = _unit(orientation - x * (x @ orientation))
-    return np.stack([x, y, np.cross(x, y)])
+    return np.stack([x, y, _cross(x, y)])
 
 
 def _cross_norm(a: FloatArray, b: FloatArray) -> float:
@@ -434,8 +442,162 @@ def layout_solids(topo: Topology, spec: StructureSpec, par: SolidParams = DEFAUL
         # S2 lie on one axis line) keeps its own half
         return min(s.size, 0.5 * float(np.linalg.norm(seg)))
 
-    def place(flip: frozenset[str]):
-        """Bosses, surfaces and vertex offsets with the stacking sides of ``flip`` mirrored."""
+    def place_cluster(ci: int, p: FloatArray, js: list[Joint], flip: frozenset[str]):
+        """One cluster's keys, notes, surfaces, bosses and vertex moves (``ops``: (overwrite,
+        body, vertex, offset) in order) with the stacking sides of ``flip`` mirrored: they
+        depend on no other cluster, so :func:`place` computes each once per choice."""
+        keys: list[str] = []
+        notes: list[str] = []
+        surfaces: dict[tuple[str, str], Surface] = {}
+        bosses: list[tuple[str, Boss]] = []
+        ops: list[tuple[bool, str, int, FloatArray]] = []
+        slv = [sleeves0[j.name] for j in js if j.name in sleeves0]
+        if len(slv) > 1:
+            raise NotImplementedError(f"two sliding joints at one point ({[s.joint for s in slv]})")
+        sl = slv[0] if slv else None
+        if sl is not None:
+            for bn in (sl.guide, sl.owner):
+                ops.append(
+                    (True, bn, vertex_index(bn, p), np.zeros(3))
+                )  # the block stays on the axis
+                surfaces[(sl.joint, bn)] = Surface(
+                    sl.joint,
+                    bn,
+                    "profile",
+                    p,
+                    sl.frame[0],
+                    (-sl.length / 2, sl.length / 2),
+                    frame=sl.frame,
+                    shape=sl.shape,
+                    dims=sl.hole,
+                )
+        entries = []  # (joint, body, axis)
+        for j in js:
+            if j.name in sleeves0:
+                continue
+            for bn in (j.body_a, j.body_b):
+                a = pin_axis(j, bn)
+                if sl is not None and bn == sl.guide:
+                    raise NotImplementedError(f"{j.name}: a pin on the guide {bn} inside a block")
+                if sl is not None and bn == sl.owner:
+                    # the block is the bearing housing: couple the joint to its hole
+                    surfaces[(j.name, bn)] = replace(surfaces[(sl.joint, bn)], joint=j.name)
+                    continue
+                entries.append((j, bn, a))
+        groups: list[list[tuple[Joint, str, FloatArray]]] = []
+        for e in entries:
+            for g in groups:
+                if _parallel(g[0][2], e[2]):
+                    g.append(e)
+                    break
+            else:
+                groups.append([e])
+
+        # primary line: the one with most bodies (the apex's R1R/R2R with l4 as hub, so
+        # that the two l1 links sit symmetrically); it is centred on the point
+        # (moving a body along its own axis costs nothing: lines of axial bodies last)
+        def n_cross(g, p=p):
+            return sum(axial_segment(e[1], e[2], p) is None for e in g)
+
+        groups.sort(key=lambda g: (-n_cross(g), -len({e[1] for e in g})))
+        placed: dict[str, tuple[float, FloatArray]] = {}  # body: (bore, axis) here
+        for g in groups:
+            a0 = g[0][2]
+            names = list(dict.fromkeys(e[1] for e in g))
+            along_guide = sl is not None and _parallel(a0, sl.frame[0])
+            if along_guide:
+                r = 0.5 * (sl.hole[0] if sl.shape == "circle" else math.hypot(*sl.hole))
+            else:
+                r = par.bore_ratio * min(secs[n].size for n in names)
+            widths = {n: boss_width(n, a0, p) for n in names}
+            count = {n: sum(e[1] == n for e in g) for n in names}
+            hubs = [n for n in names if count[n] > 1]
+            # axial bodies (running along the axis) take the side where they lie
+            side = {}
+            for n in names:
+                seg = axial_segment(n, a0, p)
+                if seg is not None:
+                    side[n] = float(np.sign(seg @ a0))
+            # a line is centred on the point unless one of its bodies already has a boss
+            # here (then it must clear that bore) or a guide passes through the point
+            first = [n for n in names if n in placed]
+            centred = sl is None and not first
+            key = f"{ci}:{g[0][0].name}:{g[0][1]}"
+            keys.append(key)
+            m = -1.0 if key in flip else 1.0
+            if centred:
+                if hubs:
+                    order = [hubs[0]] + [n for n in names if n != hubs[0]]
+                    slots = {order[0]: (-widths[order[0]] / 2, widths[order[0]] / 2)}
+                    lo, hi = slots[order[0]]
+                    for k, n in enumerate(order[1:]):
+                        if k % 2 == 0:
+                            slots[n], lo = (lo - widths[n], lo), lo - widths[n]
+                        else:
+                            slots[n], hi = (hi, hi + widths[n]), hi + widths[n]
+                    slots = {n: tuple(sorted((m * a_, m * b_))) for n, (a_, b_) in slots.items()}
+                elif len(names) == 1:
+                    slots = {names[0]: (-widths[names[0]] / 2, widths[names[0]] / 2)}
+                else:
+                    na, nb = names[0], names[-1]
+                    # body a on the minus side, unless an axial body says otherwise
+                    sa = side[na] if na in side else -side[nb] if nb in side else -m
+                    slots = {na: tuple(sorted((0.0, sa * widths[na])))}
+                    if nb != na:
+                        slots[nb] = tuple(sorted((0.0, -sa * widths[nb])))
+            else:
+                if sl is not None:
+                    d0 = sl.length / 2 if along_guide else sl.half_extent(a0)
+                else:
+                    # beyond the body's own bore here, with a wall of bore_gap x the
+                    # larger bore (no ligament between two bores of one body)
+                    d0 = max(
+                        (placed[n][0] + par.bore_gap * max(r, placed[n][0]))
+                        / max(float(np.linalg.norm(_cross(a0, placed[n][1]))), 1e-3)
+                        for n in first
+                    )
+                # A body already holding a boss at this point keeps its new boss next to its
+                # own material, on one side; the other bodies go to the other side from the
+                # same distance (a fork straddling the first line: the apex's R8R), so that
+                # none of them is pushed out by the width of the others.
+                rest = [n for n in hubs if n not in first] + [
+                    n for n in names if n not in first and n not in hubs
+                ]
+                sgn = next((side[n] for n in first + rest if n in side), m)
+                slots, t0 = {}, {1.0: d0, -1.0: d0}
+                for n in first + rest:
+                    # axial bodies keep their own side; the others of a fork the opposite
+                    sg = side.get(n, sgn if n in first or not first else -sgn)
+                    slots[n] = tuple(sorted((sg * t0[sg], sg * (t0[sg] + widths[n]))))
+                    t0[sg] += widths[n]
+            for n in names:
+                s0, s1 = slots[n]
+                s = secs[n]
+                # clear of the link's own surface (a boss as wide as a round link makes two
+                # near-tangent cylinders, which the surface mesher cannot resolve)
+                R = max(par.boss_ratio * r, par.boss_width_factor * s.size / 2)
+                bosses.append((n, Boss(n, p + 0.5 * (s0 + s1) * a0, a0, s1 - s0, R, r)))
+                for j, bn, _ in g:
+                    if bn == n:
+                        surfaces[(j.name, n)] = Surface(j.name, n, "bore", p, a0, (s0, s1), r)
+                # the first line to move a vertex sets it (an earlier cluster's included)
+                ops.append((False, n, vertex_index(n, p), 0.5 * (s0 + s1) * a0))
+                placed.setdefault(n, (r, a0))
+            if not centred and sl is None:
+                notes.append(
+                    f"at {', '.join(sorted({e[0].name for e in g}))}: offset "
+                    f"{abs(slots[names[0]][0]):.1f} mm along the axis from the first joint line"
+                )
+
+        return keys, notes, surfaces, bosses, ops
+
+    clusters_done: dict[tuple[int, frozenset[str]], tuple] = {}
+
+    chain_offsets: dict[tuple, tuple] = {}  # (sleeve, its ends' offset arrays): its offset
+
+    def place(flip: frozenset[str], full: bool = True):
+        """Bosses, surfaces and vertex offsets with the stacking sides of ``flip`` mirrored;
+        ``full`` false: the vertex offsets alone (what the search compares)."""
         keys: list[str] = []
         sleeves = dict(sleeves0)
         notes: list[str] = []
@@ -443,149 +605,23 @@ def layout_solids(topo: Topology, spec: StructureSpec, par: SolidParams = DEFAUL
         bosses: dict[str, list[Boss]] = {b: [] for b in bodies}
         moved: dict[str, dict[int, FloatArray]] = {b: {} for b in bodies}
 
+        flipped: dict[int, set[str]] = {}  # the flipped keys by cluster ("ci:joint:body")
+        for k in flip:
+            flipped.setdefault(int(k.split(":", 1)[0]), set()).add(k)
         for ci, (p, js) in enumerate(clusters):
-            slv = [sleeves[j.name] for j in js if j.name in sleeves]
-            if len(slv) > 1:
-                raise NotImplementedError(
-                    f"two sliding joints at one point ({[s.joint for s in slv]})"
-                )
-            sl = slv[0] if slv else None
-            if sl is not None:
-                for bn in (sl.guide, sl.owner):
-                    moved[bn][vertex_index(bn, p)] = np.zeros(3)  # the block stays on the axis
-                    surfaces[(sl.joint, bn)] = Surface(
-                        sl.joint,
-                        bn,
-                        "profile",
-                        p,
-                        sl.frame[0],
-                        (-sl.length / 2, sl.length / 2),
-                        frame=sl.frame,
-                        shape=sl.shape,
-                        dims=sl.hole,
-                    )
-            entries = []  # (joint, body, axis)
-            for j in js:
-                if j.name in sleeves:
-                    continue
-                for bn in (j.body_a, j.body_b):
-                    a = pin_axis(j, bn)
-                    if sl is not None and bn == sl.guide:
-                        raise NotImplementedError(
-                            f"{j.name}: a pin on the guide {bn} inside a block"
-                        )
-                    if sl is not None and bn == sl.owner:
-                        # the block is the bearing housing: couple the joint to its hole
-                        surfaces[(j.name, bn)] = replace(surfaces[(sl.joint, bn)], joint=j.name)
-                        continue
-                    entries.append((j, bn, a))
-            groups: list[list[tuple[Joint, str, FloatArray]]] = []
-            for e in entries:
-                for g in groups:
-                    if _parallel(g[0][2], e[2]):
-                        g.append(e)
-                        break
-                else:
-                    groups.append([e])
-
-            # primary line: the one with most bodies (the apex's R1R/R2R with l4 as hub, so
-            # that the two l1 links sit symmetrically); it is centred on the point
-            # (moving a body along its own axis costs nothing: lines of axial bodies last)
-            def n_cross(g, p=p):
-                return sum(axial_segment(e[1], e[2], p) is None for e in g)
-
-            groups.sort(key=lambda g: (-n_cross(g), -len({e[1] for e in g})))
-            placed: dict[str, tuple[float, FloatArray]] = {}  # body: (bore, axis) here
-            for g in groups:
-                a0 = g[0][2]
-                names = list(dict.fromkeys(e[1] for e in g))
-                along_guide = sl is not None and _parallel(a0, sl.frame[0])
-                if along_guide:
-                    r = 0.5 * (sl.hole[0] if sl.shape == "circle" else math.hypot(*sl.hole))
-                else:
-                    r = par.bore_ratio * min(secs[n].size for n in names)
-                widths = {n: boss_width(n, a0, p) for n in names}
-                count = {n: sum(e[1] == n for e in g) for n in names}
-                hubs = [n for n in names if count[n] > 1]
-                # axial bodies (running along the axis) take the side where they lie
-                side = {}
-                for n in names:
-                    seg = axial_segment(n, a0, p)
-                    if seg is not None:
-                        side[n] = float(np.sign(seg @ a0))
-                # a line is centred on the point unless one of its bodies already has a boss
-                # here (then it must clear that bore) or a guide passes through the point
-                first = [n for n in names if n in placed]
-                centred = sl is None and not first
-                key = f"{ci}:{g[0][0].name}:{g[0][1]}"
-                keys.append(key)
-                m = -1.0 if key in flip else 1.0
-                if centred:
-                    if hubs:
-                        order = [hubs[0]] + [n for n in names if n != hubs[0]]
-                        slots = {order[0]: (-widths[order[0]] / 2, widths[order[0]] / 2)}
-                        lo, hi = slots[order[0]]
-                        for k, n in enumerate(order[1:]):
-                            if k % 2 == 0:
-                                slots[n], lo = (lo - widths[n], lo), lo - widths[n]
-                            else:
-                                slots[n], hi = (hi, hi + widths[n]), hi + widths[n]
-                        slots = {
-                            n: tuple(sorted((m * a_, m * b_))) for n, (a_, b_) in slots.items()
-                        }
-                    elif len(names) == 1:
-                        slots = {names[0]: (-widths[names[0]] / 2, widths[names[0]] / 2)}
-                    else:
-                        na, nb = names[0], names[-1]
-                        # body a on the minus side, unless an axial body says otherwise
-                        sa = side[na] if na in side else -side[nb] if nb in side else -m
-                        slots = {na: tuple(sorted((0.0, sa * widths[na])))}
-                        if nb != na:
-                            slots[nb] = tuple(sorted((0.0, -sa * widths[nb])))
-                else:
-                    if sl is not None:
-                        d0 = sl.length / 2 if along_guide else sl.half_extent(a0)
-                    else:
-                        # beyond the body's own bore here, with a wall of bore_gap x the
-                        # larger bore (no ligament between two bores of one body)
-                        d0 = max(
-                            (placed[n][0] + par.bore_gap * max(r, placed[n][0]))
-                            / max(_cross_norm(a0, placed[n][1]), 1e-3)
-                            for n in first
-                        )
-                    # A body already holding a boss at this point keeps its new boss next to its
-                    # own material, on one side; the other bodies go to the other side from the
-                    # same distance (a fork straddling the first line: the apex's R8R), so that
-                    # none of them is pushed out by the width of the others.
-                    rest = [n for n in hubs if n not in first] + [
-                        n for n in names if n not in first and n not in hubs
-                    ]
-                    sgn = next((side[n] for n in first + rest if n in side), m)
-                    slots, t0 = {}, {1.0: d0, -1.0: d0}
-                    for n in first + rest:
-                        # axial bodies keep their own side; the others of a fork the opposite
-                        sg = side.get(n, sgn if n in first or not first else -sgn)
-                        slots[n] = tuple(sorted((sg * t0[sg], sg * (t0[sg] + widths[n]))))
-                        t0[sg] += widths[n]
-                for n in names:
-                    s0, s1 = slots[n]
-                    s = secs[n]
-                    # clear of the link's own surface (a boss as wide as a round link makes two
-                    # near-tangent cylinders, which the surface mesher cannot resolve)
-                    R = max(par.boss_ratio * r, par.boss_width_factor * s.size / 2)
-                    bosses[n].append(Boss(n, p + 0.5 * (s0 + s1) * a0, a0, s1 - s0, R, r))
-                    for j, bn, _ in g:
-                        if bn == n:
-                            surfaces[(j.name, n)] = Surface(j.name, n, "bore", p, a0, (s0, s1), r)
-                    vi = vertex_index(n, p)
-                    if vi not in moved[n]:
-                        moved[n][vi] = 0.5 * (s0 + s1) * a0
-                    placed.setdefault(n, (r, a0))
-                if not centred and sl is None:
-                    notes.append(
-                        f"at {', '.join(sorted({e[0].name for e in g}))}: offset "
-                        f"{abs(slots[names[0]][0]):.1f} mm along the axis from the first joint line"
-                    )
+            mine = frozenset(flipped.get(ci, ()))
+            if (ci, mine) not in clusters_done:
+                clusters_done[(ci, mine)] = place_cluster(ci, p, js, mine)
+            k_c, n_c, s_c, b_c, ops = clusters_done[(ci, mine)]
+            keys += k_c
+            if full:
+                notes += n_c
+                surfaces.update(s_c)
+                for n, b in b_c:
+                    bosses[n].append(b)
+            for overwrite, bn, vi, v in ops:
+                if overwrite or vi not in moved[bn]:
+                    moved[bn][vi] = v
 
         # -- a block between two bodies that both moved along one hinge direction normal to the
         # slide (the piston: cylinder at S, rod at A, both offset along Y) moves with them,
@@ -593,7 +629,7 @@ def layout_solids(topo: Topology, spec: StructureSpec, par: SolidParams = DEFAUL
         def other_offset(bn: str, p: FloatArray) -> tuple[FloatArray, float] | None:
             s_ = arc[bn]
             i = vertex_index(bn, p)
-            cand = [(abs(s_[k] - s_[i]), v) for k, v in moved[bn].items() if k != i and np.any(v)]
+            cand = [(abs(s_[k] - s_[i]), v) for k, v in moved[bn].items() if k != i and v.any()]
             return None if not cand else min(cand, key=lambda c: c[0])[::-1]
 
         for jn, sl in list(sleeves.items()):
@@ -601,12 +637,20 @@ def layout_solids(topo: Topology, spec: StructureSpec, par: SolidParams = DEFAUL
             if oo is None or og is None:
                 continue
             (vo, lo), (vg, lg) = oo, og
-            if not (_parallel(_unit(vo), _unit(vg)) and abs(_unit(vo) @ sl.frame[0]) <= AXIS_TOL):
+            # the same ends' offsets give the same array (the search's tilt cache keys on it)
+            ckey = (jn, id(vo), id(vg), lo, lg)
+            if ckey not in chain_offsets:
+                along = _parallel(_unit(vo), _unit(vg)) and abs(_unit(vo) @ sl.frame[0]) <= AXIS_TOL
+                off = (vo * lg + vg * lo) / (lo + lg) if along else None
+                chain_offsets[ckey] = (vo, vg, off)  # vo, vg kept alive: their ids stay theirs
+            off = chain_offsets[ckey][2]
+            if off is None:
                 continue
-            off = (vo * lg + vg * lo) / (lo + lg)
-            sleeves[jn] = replace(sl, point=sl.point + off)
             for bn in (sl.owner, sl.guide):
                 moved[bn][vertex_index(bn, sl.point)] = off
+            if not full:
+                continue
+            sleeves[jn] = replace(sl, point=sl.point + off)
             for key, srf in surfaces.items():
                 if srf.kind == "profile" and key[1] in (sl.owner, sl.guide):
                     if np.linalg.norm(srf.point - sl.point) <= CLOSURE_TOL:
@@ -615,13 +659,24 @@ def layout_solids(topo: Topology, spec: StructureSpec, par: SolidParams = DEFAUL
 
         return bosses, surfaces, moved, notes, keys, sleeves
 
+    body_tilt: dict[tuple, tuple[list, float]] = {}
+
     def tilt(moved_) -> float:
-        """Σ over bodies of |offset change|² between consecutive joint vertices, mm²."""
-        return sum(
-            float(np.sum(np.diff(np.stack([mv[k] for k in sorted(mv)]), axis=0) ** 2))
-            for mv in moved_.values()
-            if len(mv) > 1
-        )
+        """Σ over bodies of |offset change|² between consecutive joint vertices, mm².
+
+        A body's term is kept by the identity of its offset arrays (the clusters' cached
+        results, alive in ``clusters_done``; the cache holds them too, so no id is reused):
+        the greedy search changes few bodies per trial."""
+        total = 0.0
+        for mv in moved_.values():
+            if len(mv) > 1:
+                ks = sorted(mv)
+                key = tuple((k, id(mv[k])) for k in ks)
+                if key not in body_tilt:
+                    arrs = [mv[k] for k in ks]
+                    body_tilt[key] = (arrs, float(np.sum(np.diff(np.stack(arrs), axis=0) ** 2)))
+                total += body_tilt[key][1]
+        return total
 
     # Each stack may go to either side along its axis; pick the sides greedily so that the
     # links stay as parallel to their beam centre lines as possible (least offset change
@@ -629,16 +684,18 @@ def layout_solids(topo: Topology, spec: StructureSpec, par: SolidParams = DEFAUL
     flip: frozenset[str] = frozenset()
     best = place(flip)
     cost = tilt(best[2])
+    start = flip
     for _ in range(3):
         improved = False
-        for key in best[4]:
+        for key in best[4]:  # the keys do not depend on the sides
             trial = flip ^ {key}
-            res = place(trial)
-            c = tilt(res[2])
+            c = tilt(place(trial, full=False)[2])
             if c < cost - 1e-9:
-                flip, best, cost, improved = trial, res, c, True
+                flip, cost, improved = trial, c, True
         if not improved:
             break
+    if flip != start:
+        best = place(flip)
     bosses, surfaces, moved, notes, _, sleeves = best
     # -- centre lines: joint vertices to boss centres, the rest linearly along the arc
     centre_lines = {}

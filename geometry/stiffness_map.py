@@ -142,6 +142,8 @@ def pose_row(base, tip: np.ndarray) -> dict[str, Any]:
         except ValueError as exc:  # a layout the geometry refuses at this pose
             raise InputError(f"the structural model cannot be built: {exc}") from None
         plain = plain_case_data(gen)
+        # gravity moves the tip but does not change its stiffness (linear): left out
+        plain["loads"] = [ld for ld in plain["loads"] if ld["type"] != "gravity"]
         spec = parse(plain, base.path, {})
         model = build_model(spec, base.path, {}, mesh=gen.mesh)
         # the solve of a run without its stresses and reports (the same numbers as

@@ -176,7 +176,8 @@ def test_far_reference_point_is_not_a_mechanism(mesh, reference_lambda, frac, mo
     mechanism.check_structure(model, dm, el, Kr, K=K)
     fac = solvers.factorize(Kr, solvers.choose(Kr, "auto"))
     seen = recording_probe(monkeypatch)
-    ur = analysis._solve_and_probe(model, dm, el, K, Kr, fr, fac)  # raises if a mechanism
+    D = mechanism.energy_weights(K, dm, model.points)
+    ur = analysis._solve_and_probe(model, dm, el, K, Kr, fr, fac, D)  # raises if a mechanism
     check_probe(seen, reference_lambda)
     u = el.expand(ur)
     node, comp = dm.node_of_dof()

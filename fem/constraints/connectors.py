@@ -69,7 +69,8 @@ def connector_frame(
         y = np.eye(3)[np.argmin(np.abs(x))]
         y = y - x * (x @ y)
     y /= np.linalg.norm(y)
-    return np.column_stack([x, y, np.cross(x, y)])
+    (x0, x1, x2), (y0, y1, y2) = x.tolist(), y.tolist()  # x × y; np.cross costs ~40 µs
+    return np.column_stack([x, y, [x1 * y2 - x2 * y1, x2 * y0 - x0 * y2, x0 * y1 - x1 * y0]])
 
 
 def components(

@@ -124,6 +124,13 @@ class Elimination:
             out[e.name] = F
         return out
 
+    def _transposed(self, name: str) -> sp.csr_matrix:
+        """``Aᵀ`` (or ``A0ᵀ``) as CSR, built once: every load case's multipliers use it."""
+        key = f"{name}T"
+        if key not in self._lu:
+            self._lu[key] = getattr(self, name).T.tocsr()
+        return self._lu[key]
+
     def multipliers(self, r: np.ndarray) -> np.ndarray:
         """Row multipliers λ ``(n_dofs,)`` (non-zero on slaves) from the full residual ``r``
         (or ``(n_dofs, k)`` from k residuals at once).
@@ -136,22 +143,60 @@ class Elimination:
         the physical connector force).
         """
         if not self.equations:
-            return _chain_multipliers(self.A, self.slaves, r)
+            return _chain_multipliers(self._transposed("A"), self.slaves, r)
         r0 = r.copy()
         for e, mu in zip(self.equations, self.connector_multipliers(r), strict=True):
             np.add.at(r0, e.end_dofs, e.D.T @ mu)
-        lam = _chain_multipliers(self.A0, self.slaves[: self.n_stage0], r0)
+        lam = _chain_multipliers(self._transposed("A0"), self.slaves[: self.n_stage0], r0)
         piv = self.slaves[self.n_stage0 :]
-        lam[piv] = _chain_multipliers(self.A, self.slaves, r)[piv]
+        lam[piv] = _chain_multipliers(self._transposed("A"), self.slaves, r)[piv]
         return lam
 
 
-def _chain_multipliers(A: sp.csr_matrix, slaves: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """Solve ``λ_S = −r_S + (Aᵀ λ)_S`` by substitution (terminates: the rows form a DAG)."""
+def _csr_rows(T: sp.csr_matrix, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Entries of ``T``'s ``rows``: (position in ``rows``, column, value) ``(nnz,)`` each,
+    straight from the CSR arrays (``T[rows]`` builds a matrix: 0.1 ms a call)."""
+    a, b = T.indptr[rows], T.indptr[rows + 1]
+    lens = b - a
+    first = np.cumsum(lens) - lens  # where each row's entries start in the output
+    idx = np.arange(int(lens.sum())) - np.repeat(first - a, lens)
+    return np.repeat(np.arange(rows.size), lens), T.indices[idx], T.data[idx]
+
+
+def _substitution(
+    n: int,
+    keep: np.ndarray,
+    pos: np.ndarray,
+    piv: np.ndarray,
+    rest: np.ndarray,
+    i_r: np.ndarray,
+    i_c: np.ndarray,
+    values: np.ndarray,
+) -> sp.csr_matrix:
+    """``Sub`` ``(n, keep.size)``: identity on the kept columns, and pivot row ``piv[i]``
+    holding ``values`` at the kept positions of ``rest[i_c]`` (``i_r`` ascending, as
+    ``np.nonzero`` gives it).  Built as CSR directly, columns sorted in every row."""
+    per_row = np.ones(n, np.int64)
+    per_row[piv] = 0
+    np.add.at(per_row, piv[i_r], 1)
+    indptr = np.concatenate([[0], np.cumsum(per_row)])
+    indices = np.empty(indptr[-1], np.int64)
+    data = np.empty(indptr[-1])
+    indices[indptr[keep]] = pos[keep]
+    data[indptr[keep]] = 1.0
+    within = np.arange(i_r.size) - np.searchsorted(i_r, i_r)  # rank inside its pivot row
+    at = indptr[piv[i_r]] + within
+    indices[at] = pos[rest[i_c]]
+    data[at] = values
+    return sp.csr_matrix((data, indices, indptr), shape=(n, keep.size))
+
+
+def _chain_multipliers(At: sp.csr_matrix, slaves: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Solve ``λ_S = −r_S + (Aᵀ λ)_S`` by substitution (terminates: the rows form a DAG);
+    ``At`` is ``Aᵀ`` as CSR."""
     n = r.shape[0]
     lam = np.zeros(r.shape)  # (n,) or (n, k): k residuals at once
     lam[slaves] = -r[slaves]
-    At = A.T.tocsr()
     is_slave = np.zeros(n, bool)
     is_slave[slaves] = True
     if r.ndim == 2:
@@ -364,17 +409,17 @@ def eliminate(model: Model, dm: DofMap) -> Elimination:
         # Equations D [u_a; u_b] = 0 in the retained DOFs: E ū = −D g_ends.
         # E: the (k, n_cols) block of the columns the equations touch (exact zeros dropped),
         # from the ends' rows of T compressed to the columns they hold (a dense 12 × few)
-        Tsub = T[end_dofs]
-        tc = np.unique(Tsub.indices)
+        row_of, t_idx, t_val = _csr_rows(T, end_dofs)
+        tc = np.unique(t_idx)
         Tl = np.zeros((12, tc.size))
-        row_of = np.repeat(np.arange(12), np.diff(Tsub.indptr))
-        np.add.at(Tl, (row_of, np.searchsorted(tc, Tsub.indices)), Tsub.data)
+        t_col = np.searchsorted(tc, t_idx)
+        np.add.at(Tl, (row_of, t_col), t_val)
         El = D @ Tl
         nz = np.any(El != 0.0, axis=0)
         cols, E = tc[nz], El[:, nz]
         rhs = -D @ g[end_dofs]
         on_b = np.zeros(tc.size, bool)  # columns end b's DOFs hold (structurally)
-        on_b[np.searchsorted(tc, Tsub.indices[Tsub.indptr[6] :])] = True
+        on_b[t_col[row_of >= 6]] = True
         piv_l = _pick_pivots(E, on_b[nz], where, c, dm, end_dofs, owner_of, names)
         piv = cols[piv_l]
         rest_l = np.setdiff1d(np.arange(cols.size), piv_l)
@@ -403,13 +448,7 @@ def eliminate(model: Model, dm: DofMap) -> Elimination:
         keep = np.flatnonzero(keep_mask)
         pos = np.full(retained.size, -1)
         pos[keep] = np.arange(keep.size)
-        Sub = sp.csr_matrix(
-            (
-                np.concatenate([np.ones(keep.size), coef[i_r, i_c]]),
-                (np.concatenate([keep, piv[i_r]]), np.concatenate([pos[keep], pos[rest[i_c]]])),
-            ),
-            shape=(retained.size, keep.size),
-        )
+        Sub = _substitution(retained.size, keep, pos, piv, rest, i_r, i_c, coef[i_r, i_c])
         gsub = np.zeros(retained.size)
         gsub[piv] = gp
         g = g + T @ gsub

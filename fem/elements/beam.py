@@ -231,7 +231,9 @@ def beam_stiffness(
     R, length, c = _prepare(X, E, G, A, Iy, Iz, J, Avy, Avz, orientation)
     k = _local_stiffness(length, **c)
     T = _transformation(R)
-    return np.einsum("nai,nab,nbj->nij", T, k, T)
+    # batched matmul, not a three-operand einsum: that one runs as an n·12⁴ loop (measured
+    # 40 ms vs 2 ms for 900 elements)
+    return np.swapaxes(T, 1, 2) @ k @ T
 
 
 def beam_line_load(
@@ -325,7 +327,7 @@ def beam_end_forces(
             "gather U[dofs] with the (n_cells, 12) beam DOF table",
         )
     T = _transformation(R)
-    f = np.einsum("nab,nbj,nj->na", _local_stiffness(length, **c), T, Ue)
+    f = (_local_stiffness(length, **c) @ (T @ Ue[..., None]))[..., 0]
     if line_load is not None:
         f -= np.einsum("nai,ni->na", T, beam_line_load(X, line_load, orientation))
     return np.stack([-f[:, 0:6], f[:, 6:12]], axis=1)

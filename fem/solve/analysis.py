@@ -265,8 +265,9 @@ def analyse(
         unit_loads: ``(n_dofs, k)`` load columns (e.g. 1 N or 1 N·mm on one DOF each) whose
             responses are flexibility columns (:attr:`Solution.unit_responses`; the 6×6 tip
             compliance of :mod:`fem.solve.compliance`).
-        recover_stresses: False skips the stress recovery (stiffness-only runs: maps,
-            sweeps); ``stresses`` is then empty. Residual and equilibrium are still checked.
+        recover_stresses: False skips the stress and connector-force recovery
+            (stiffness-only runs: maps, sweeps); ``stresses``, ``connector_forces`` and
+            ``connector_motion`` are then empty. Residual and equilibrium are still checked.
 
     Raises:
         MechanismError: the constrained model can move without strain (names parts/joints).
@@ -288,7 +289,8 @@ def analyse(
         raise InputError("every DOF is constrained: nothing to solve")
 
     with timer.stage("factorize", f"{Kr.shape[0]:,} unknowns"):
-        mechanism.check_structure(model, dm, el, Kr, K=K)
+        D = mechanism.energy_weights(K, dm, model.points)  # the pencil's weights, once
+        mechanism.check_structure(model, dm, el, Kr, K=K, D=D)
         method = solvers.choose(Kr, solver)
         B = el.T.T @ rigid_body_modes(dm, model.points) if method == "amg" else None
         try:
@@ -301,7 +303,7 @@ def analyse(
         raise ValueError(f"unit_loads must have {dm.n_dofs} rows, got {E.shape[0]}")
     n_units = E.shape[1]
     with timer.stage("solve", _solve_note(len(f_cases), n_units)):
-        ur = _solve_and_probe(model, dm, el, K, Kr, fr, fac)
+        ur = _solve_and_probe(model, dm, el, K, Kr, fr, fac, D)
         # the other right-hand sides in one block on the same factorisation: gravity alone
         # (sag is not stiffness, so results give K from the other loads alone, u − u_gravity),
         # the load cases (each with the supports' prescribed values) and the unit loads
@@ -404,7 +406,8 @@ def _recover(model, dm, el, K, Kr, f, fr, ur, u, tol, acc, recover_stresses):
             nc = elements.n_comp(part)
             ue = U[part.cells][..., :nc]
             stresses[part.name] = elements.stress(part, model.points[part.cells], ue, acc)
-    cf, cm = _connector_results(model, el, r, U)
+    # connector forces are results, not checks: a stiffness-only run skips them too
+    cf, cm = _connector_results(model, el, r, U) if recover_stresses else ({}, {})
     return reactions, U, stresses, cf, cm, checks
 
 
@@ -430,7 +433,7 @@ def _unit_checks(model, dm, el, K, Kr, E, Zu, unit_u, tol) -> None:
         )
 
 
-def _solve_and_probe(model, dm, el, K, Kr, fr, fac) -> np.ndarray:
+def _solve_and_probe(model, dm, el, K, Kr, fr, fac, D) -> np.ndarray:
     """Solve the load case and probe for a mechanism with the same factorisation.
 
     Energy is measured against the physical displacement ``u = T z``, not against the
@@ -443,7 +446,6 @@ def _solve_and_probe(model, dm, el, K, Kr, fr, fac) -> np.ndarray:
     the probes in the same call as the load case (nearly free); AMG-CG solves them to a
     loose 1e-3, and a probe that does not converge is itself a sign.
     """
-    D = mechanism.energy_weights(K, dm, model.points)
     R = np.random.default_rng(0).standard_normal((Kr.shape[0], 2))
     probes = el.T.T @ (D[:, None] * (el.T @ R))
     if fac.method == "amg":

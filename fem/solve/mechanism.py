@@ -221,8 +221,8 @@ def free_reference_motions(el: Elimination, stiff: np.ndarray, D: np.ndarray) ->
     B = (B @ sp.diags(1.0 / norm)).tocsc()
     pattern = (abs(B).T @ abs(B)).tocsr()
     n_groups, label = connected_components(pattern, directed=False)
-    out = []
-    for g in range(n_groups):  # one pass per group of reference points (few)
+    out = _small_group_null_motions(B, label, n_groups, free, norm, n)
+    for g in np.unique(label[~_in_small_groups(B, label, n_groups)]):  # big groups: few
         cols = np.nonzero(label == g)[0]
         Bg = B[:, cols].tocsr()
         Bg = Bg[np.diff(Bg.indptr) > 0]
@@ -239,6 +239,61 @@ def free_reference_motions(el: Elimination, stiff: np.ndarray, D: np.ndarray) ->
             z[free[cols]] = v / norm[cols]
             out.append(z)
     return np.column_stack(out) if out else np.zeros((n, 0))
+
+
+SMALL_GROUP_ROWS = 2_000  # groups with at most this many rows are QR'd together, batched
+
+
+def _group_sizes(B: sp.csc_matrix, label: np.ndarray, n_groups: int):
+    """Per entry of ``B``: its group and row; per group: its columns and distinct rows."""
+    col = np.repeat(np.arange(B.shape[1]), np.diff(B.indptr))
+    gid = label[col]
+    key = gid.astype(np.int64) * B.shape[0] + B.indices
+    ukey, inv = np.unique(key, return_inverse=True)
+    rows_per_group = np.bincount(ukey // B.shape[0], minlength=n_groups)
+    cols_per_group = np.bincount(label, minlength=n_groups)
+    return col, gid, ukey, inv, rows_per_group, cols_per_group
+
+
+def _in_small_groups(B: sp.csc_matrix, label: np.ndarray, n_groups: int) -> np.ndarray:
+    """``(n_cols,)`` True for the columns of groups the batched path handles."""
+    rows = _group_sizes(B, label, n_groups)[4]
+    return (rows <= SMALL_GROUP_ROWS)[label]
+
+
+def _small_group_null_motions(
+    B: sp.csc_matrix, label: np.ndarray, n_groups: int, free, norm, n: int
+) -> list[np.ndarray]:
+    """Null motions of the groups with at most ``SMALL_GROUP_ROWS`` rows, the groups of
+    one column count QR'd and SVD'd as one stack (a robot has dozens of reference points:
+    one LAPACK call per group would cost more than its solve).  Same test as the loop in
+    :func:`free_reference_motions`: singular values ≤ 1e-9 of the largest."""
+    col, gid, ukey, inv, rows_g, cols_g = _group_sizes(B, label, n_groups)
+    small = rows_g <= SMALL_GROUP_ROWS
+    # local row: rank among the group's distinct rows; local column: rank among its columns
+    first_row = np.searchsorted(ukey // B.shape[0], np.arange(n_groups))
+    lrow = inv - first_row[gid]
+    order = np.argsort(label, kind="stable")
+    col_rank = np.empty(label.size, np.int64)
+    col_rank[order] = np.arange(label.size) - np.searchsorted(label[order], label[order])
+    lcol = col_rank[col]
+    out = []
+    for m in np.unique(cols_g[small]):  # one stack per column count (a few)
+        groups = np.nonzero(small & (cols_g == m))[0]
+        slot = np.full(n_groups, -1)
+        slot[groups] = np.arange(groups.size)
+        sel = slot[gid] >= 0
+        A = np.zeros((groups.size, max(int(rows_g[groups].max()), 1), m))
+        A[slot[gid[sel]], lrow[sel], lcol[sel]] = B.data[sel]
+        R = np.linalg.qr(A, mode="r")
+        _, sv, Vt = np.linalg.svd(R)  # (k, m, m); fewer rows than columns → zeros
+        sv = np.concatenate([sv, np.zeros((groups.size, m - sv.shape[1]))], axis=1)
+        for b, i in zip(*np.nonzero(sv <= 1e-9 * sv[:, :1]), strict=True):
+            cols = order[np.searchsorted(label[order], groups[b]) + np.arange(m)]
+            z = np.zeros(n)
+            z[free[cols]] = Vt[b, i] / norm[cols]
+            out.append(z)
+    return out
 
 
 def _raise_modes(model: Model, dm: DofMap, el: Elimination, modes: np.ndarray) -> None:
