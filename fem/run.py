@@ -291,13 +291,20 @@ def run_case(
                     }
                 }
             )
+        extra_md = gen.report if gen is not None else ""
+        captions = [(p.path.name, p.caption) for p in pictures]
+        if gen is not None and gen.extras is not None:
+            with timer.stage("more analysis", "the plugin's (stiffness map)"):
+                pics, more, md = gen.extras(tmp, images and case.output.images)
+            captions += pics
+            res = res.with_extra(more)
+            extra_md += md
         res = res.with_timings(timer.timings)
         (tmp / "results.json").write_text(res.to_json())
-        extra_md = gen.report if gen is not None else ""
         write_reports(
             tmp,
             res,
-            [(p.path.name, p.caption) for p in pictures],
+            captions,
             case.description,
             extra_md,
             model_inputs(model),

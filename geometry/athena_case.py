@@ -200,8 +200,24 @@ class ConeSpec(_Strict):
 VolumeSpec = Annotated[BoxSpec | CylinderSpec | ConeSpec, Field(discriminator="type")]
 
 
+class StiffnessMapSpec(_Strict):
+    """The stiffness map of the main job's report (``python -m geometry.stiffness_map`` maps
+    at any step, on Dask)."""
+
+    step: Pos = Field(
+        50.0, description="grid spacing of the map, mm (50: some 35 poses, a few seconds)"
+    )
+    fidelity: Literal["beam", "solid"] = Field(
+        "beam", description="structural model of every pose (beam: ~50 ms a pose)"
+    )
+
+
 class WorkspaceSpec(_Strict):
     grid: GridSpec = Field(GridSpec(), description="the §4 tip grid")
+    stiffness_map: StiffnessMapSpec | None = Field(
+        StiffnessMapSpec(),
+        description="tip stiffness over the workspace in the main job's report; null: none",
+    )
     required_volume: VolumeSpec | None = Field(
         None, description="the surgical volume to cover: box, cylinder or cone (type: ...)"
     )
@@ -263,6 +279,7 @@ class AthenaCase:
     required_volume: RequiredVolume | None
     singularity_threshold: float
     structure: StructureSpec = field(default_factory=StructureSpec)
+    stiffness_map: StiffnessMapSpec | None = None
 
 
 def _to_params(k: Kinematics1 | Kinematics2) -> Params:
@@ -338,4 +355,5 @@ def case_from_data(data: Any, src: Path, lines: dict) -> AthenaCase:
         required_volume=_to_volume(spec.workspace.required_volume),
         singularity_threshold=spec.workspace.singularity_threshold,
         structure=spec.structure,
+        stiffness_map=spec.workspace.stiffness_map,
     )

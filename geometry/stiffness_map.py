@@ -271,6 +271,7 @@ def stiffness_map(
     client=None,
     progress: bool = True,
     batch: int = BATCH,
+    base=None,
 ) -> StiffnessMap:
     """The stiffness map of the robot case at ``path``.
 
@@ -280,6 +281,8 @@ def stiffness_map(
         tips: ``(n, 3)`` tips to use instead of the grid (mm); unreachable ones are counted.
         client: a ``dask.distributed.Client`` (None: run serially in this process).
         progress: a progress line with the ETA on stderr.
+        base: the validated robot case itself (:class:`geometry.athena_case.AthenaCase`, a
+            run's, with its command-line values) instead of reading ``path``; serial only.
     """
     import time
 
@@ -289,7 +292,17 @@ def stiffness_map(
     path = str(Path(path).resolve())
     vals = {**MAP_DEFAULTS, **(values or {})}
     frozen = tuple(sorted(vals.items()))
-    base = _base_case(path, frozen)
+    task = pose_rows
+    if base is None:
+        base = _base_case(path, frozen)
+    elif client is not None:
+        raise ValueError("a given base case runs serially (workers read the case file)")
+    else:
+        given = base
+
+        def task(_path, _values, tips):
+            return [pose_row(given, t) for t in np.atleast_2d(tips)]
+
     grid = map_grid(base, step)
     if tips is None:
         pts, unreachable = reachable_tips(base, grid)
@@ -302,7 +315,7 @@ def stiffness_map(
     rows: list[dict] = []
     label = f"stiffness map {base.name}"
     for out in map_batches(
-        pose_rows,
+        task,
         [(path, frozen, b) for b in batches],
         client,
         progress,
@@ -339,3 +352,244 @@ def write_csv(path: Path, rows: Sequence[Mapping[str, Any]], columns: Sequence[s
                     for c in columns
                 ]
             )
+
+
+# --- pictures -------------------------------------------------------------------------
+
+QUANTITIES = (
+    ("K_axis_N_per_mm", "K along the instrument axis [N/mm]"),
+    ("K_lateral_min", "lateral K, the softer of the two [N/mm]"),
+)
+
+
+def _values(m: StiffnessMap, name: str) -> np.ndarray:
+    if name == "K_lateral_min":
+        return np.fmin(m.column("K_lateral_1_N_per_mm"), m.column("K_lateral_2_N_per_mm"))
+    return m.column(name)
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_slices(m: StiffnessMap, path: Path, label: str) -> Path:
+    """Heat maps of the axial and the softer lateral stiffness on three grid planes through
+    the map's centroid (log colour scale); poses whose model failed are red crosses."""
+    from matplotlib.colors import LogNorm
+
+    plt = _plt()
+    P = np.array([[r["x_mm"], r["y_mm"], r["z_mm"]] for r in m.rows]).reshape(-1, 3)
+    ax0 = np.array([m.grid.x[0], m.grid.y[0], m.grid.z[0]])
+    ijk = np.rint((P - ax0) / m.grid.step).astype(int) if len(P) else np.zeros((0, 3), int)
+    centre = np.rint(ijk.mean(axis=0)).astype(int) if len(P) else np.zeros(3, int)
+    ok = m.ok
+    names = "XYZ"
+    planes = ((1, 0, 2), (2, 0, 1), (0, 1, 2))  # (normal, horizontal, vertical): y, z, x cuts
+    fig, axes = plt.subplots(len(QUANTITIES), 3, figsize=(14, 4.2 * len(QUANTITIES)), squeeze=False)
+    for qi, (q, qlabel) in enumerate(QUANTITIES):
+        v = _values(m, q)
+        good = ok & np.isfinite(v) & (v > 0)
+        norm = LogNorm(v[good].min(), v[good].max()) if good.any() else None
+        for pi, (nrm, h, vert) in enumerate(planes):
+            ax = axes[qi][pi]
+            on = ijk[:, nrm] == centre[nrm] if len(P) else np.zeros(0, bool)
+            s = on & good
+            sc = ax.scatter(
+                P[s, h], P[s, vert], c=v[s], norm=norm, cmap="viridis", marker="s", s=14
+            )
+            bad = on & ~ok
+            if bad.any():
+                ax.scatter(P[bad, h], P[bad, vert], c="red", marker="x", s=16, label="model failed")
+                ax.legend(fontsize=7, loc="lower right")
+            cut = ax0[nrm] + centre[nrm] * m.grid.step
+            ax.set(
+                xlabel=f"{names[h]} [mm]",
+                ylabel=f"{names[vert]} [mm]",
+                title=f"{names[nrm]} = {cut:g} mm: {int(s.sum())} poses",
+                aspect="equal",
+            )
+            ax.tick_params(labelsize=7)
+            if norm is not None and pi == 2:
+                fig.colorbar(sc, ax=axes[qi].tolist(), shrink=0.8, label=qlabel)
+    fig.suptitle(
+        f"{label}: tip stiffness over the workspace ({m.values.get('structure.fidelity', '?')} "
+        f"model, {m.grid.step:g} mm grid; {int(ok.sum())} poses solved, "
+        f"{int((~ok).sum())} failed, {m.unreachable} grid points outside the workspace)",
+        fontsize=10,
+    )
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def plot_cloud(m: StiffnessMap, path: Path, label: str) -> Path:
+    """Every solved pose as a point coloured by its axial stiffness (log scale); the
+    failed ones red, the RCM a black cross."""
+    from matplotlib.colors import LogNorm
+
+    plt = _plt()
+    P = np.array([[r["x_mm"], r["y_mm"], r["z_mm"]] for r in m.rows]).reshape(-1, 3)
+    v = _values(m, "K_axis_N_per_mm")
+    good = m.ok & np.isfinite(v) & (v > 0)
+    fig = plt.figure(figsize=(8, 6.5), dpi=100)
+    ax = fig.add_subplot(projection="3d")
+    if good.any():
+        sc = ax.scatter(
+            *P[good].T, c=v[good], norm=LogNorm(v[good].min(), v[good].max()), cmap="viridis", s=6
+        )
+        fig.colorbar(sc, ax=ax, shrink=0.6, label="K along the instrument axis [N/mm]")
+    bad = ~m.ok
+    if bad.any():
+        ax.scatter(*P[bad].T, c="red", marker="x", s=14, label=f"model failed ({int(bad.sum())})")
+    ax.scatter([0], [0], [0], c="black", marker="x", s=40, label="RCM")
+    ax.set(xlabel="X [mm]", ylabel="Y [mm]", zlabel="Z [mm]", title=f"{label}: tip stiffness")
+    if len(P):
+        ax.set_box_aspect(np.ptp(np.vstack([P, np.zeros((1, 3))]), axis=0) + 1.0)
+    ax.legend(loc="upper left", fontsize=8)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def plot_compared(maps: Sequence[StiffnessMap], path: Path, labels: Sequence[str]) -> Path:
+    """Share of each robot's solved poses whose stiffness is at least K (axial, lateral)."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(QUANTITIES), figsize=(12, 4.2))
+    for ax, (q, qlabel) in zip(axes, QUANTITIES, strict=True):
+        for m, lab in zip(maps, labels, strict=True):
+            v = np.sort(_values(m, q)[m.ok])
+            v = v[np.isfinite(v)]
+            if v.size:
+                ax.step(
+                    v,
+                    1.0 - np.arange(v.size) / v.size,
+                    where="post",
+                    label=f"{lab} ({v.size} poses)",
+                )
+        ax.set(
+            xscale="log",
+            xlabel=qlabel,
+            ylabel="share of poses with at least this K",
+            ylim=(0, 1.02),
+        )
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("tip stiffness over the workspace, both robots on one scale", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+# --- command line ---------------------------------------------------------------------
+
+
+def write_map(m: StiffnessMap, out: Path, label: str) -> list[Path]:
+    """``<case>_stiffness_map.csv`` / ``.json`` and the two pictures into ``out``."""
+    import json
+
+    stem = f"{m.case}_stiffness_map"
+    write_csv(out / f"{stem}.csv", m.rows, COLUMNS)
+    (out / f"{stem}.json").write_text(json.dumps(m.summary(), indent=2, default=str) + "\n")
+    return [
+        out / f"{stem}.csv",
+        out / f"{stem}.json",
+        plot_slices(m, out / f"{m.case}_stiffness_slices.png", label),
+        plot_cloud(m, out / f"{m.case}_stiffness_cloud.png", label),
+    ]
+
+
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+    import os
+    import shutil
+    import sys
+    import tempfile
+
+    from fem.parallel import cluster
+
+    p = argparse.ArgumentParser(
+        prog="python -m geometry.stiffness_map", description=__doc__.split("\n")[0]
+    )
+    p.add_argument("cases", type=Path, nargs="+", help="robot case file(s)")
+    p.add_argument(
+        "--step",
+        type=float,
+        default=None,
+        help="grid spacing, mm (default: 10x the case's, at least 20)",
+    )
+    p.add_argument(
+        "--out", type=Path, default=Path("reports") / "stiffness-map", help="output folder"
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a case value for every pose, e.g. --set structure.bodies.l1.section.wall=2",
+    )
+    p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
+    p.add_argument(
+        "--workers", type=int, default=None, help="local cluster workers (default: one per core)"
+    )
+    p.add_argument("--serial", action="store_true", help="run in this process, without Dask")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+    args = p.parse_args(argv)
+    import yaml
+
+    try:
+        values = {}
+        for item in args.overrides:
+            if "=" not in item:
+                raise InputError(
+                    f"--set {item!r} is not key=value", fix="e.g. --set structure.fidelity=solid"
+                )
+            k, raw = item.split("=", 1)
+            values[k] = yaml.safe_load(raw)
+        for c in args.cases:  # every case valid before any work (exit 2, nothing written)
+            _base_case(str(c.resolve()), tuple(sorted({**MAP_DEFAULTS, **values}.items())))
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=".stiffness-map-", dir=args.out.parent))
+        maps, labels = [], []
+        ctx = cluster(args.scheduler, args.workers) if not args.serial else None
+        client = ctx.__enter__() if ctx is not None else None
+        try:
+            for c in args.cases:
+                m = stiffness_map(c, args.step, values, client=client, progress=not args.quiet)
+                label = {"athena1": "ATHENA-1", "athena2": "ATHENA-2"}.get(m.architecture, m.case)
+                write_map(m, tmp, label)
+                maps.append(m)
+                labels.append(label)
+                s = m.summary()
+                k = s.get("K_axis_N_per_mm", {})
+                print(
+                    f"{label}: {s['poses_ok']} poses solved, {s['poses_failed']} failed, "
+                    f"{s['outside_workspace']} grid points outside, {m.seconds:.1f} s on "
+                    f"{m.workers} worker(s); K along the axis {k.get('min', math.nan):.4g}-"
+                    f"{k.get('max', math.nan):.4g} N/mm (median {k.get('median', math.nan):.4g})"
+                )
+            if len(maps) > 1:
+                plot_compared(maps, tmp / "stiffness_maps_compared.png", labels)
+        finally:
+            if ctx is not None:
+                ctx.__exit__(None, None, None)
+    except InputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    args.out.mkdir(parents=True, exist_ok=True)
+    for f in sorted(tmp.iterdir()):
+        os.replace(f, args.out / f.name)
+    shutil.rmtree(tmp, ignore_errors=True)
+    names = sorted(f.name for f in args.out.iterdir() if "stiffness" in f.name)
+    print(f"written: {args.out}/ ({', '.join(names)})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -281,7 +281,51 @@ def generated_case(case: AthenaCase) -> GeneratedCase:
         if "next_change" in conv:
             why += f", and changes {100 * conv['next_change']:.2f} % on the next finer one"
         summary.append(("mesh convergence", why))
-    return GeneratedCase(data, mesh, results=results, summary=summary, warnings=warnings)
+    extras = map_extras(case) if case.stiffness_map is not None else None
+    return GeneratedCase(
+        data, mesh, results=results, summary=summary, warnings=warnings, extras=extras
+    )
+
+
+def map_extras(case: AthenaCase):
+    """The main job's stiffness map (``workspace.stiffness_map``), run after its solve:
+    ``extras(folder, images)`` of :class:`fem.case.generated.GeneratedCase`."""
+    spec = case.stiffness_map
+
+    def extras(folder: Path, images: bool):
+        from geometry.stiffness_map import (
+            COLUMNS,
+            plot_cloud,
+            plot_slices,
+            stiffness_map,
+            write_csv,
+        )
+
+        s = case.structure
+        structure = s.model_copy(
+            update={
+                "fidelity": spec.fidelity,
+                "solver": s.solver.model_copy(update={"method": "auto"}),
+            }
+        )
+        base = dataclasses.replace(case, structure=structure)
+        values = {"structure.fidelity": spec.fidelity, "structure.solver.method": "auto"}
+        m = stiffness_map(case.path, spec.step, values, progress=False, base=base)
+        label = LABEL[case.architecture]
+        write_csv(folder / f"{m.case}_stiffness_map.csv", m.rows, COLUMNS)
+        pics = []
+        if images:
+            for f, cap in (
+                (plot_slices, "tip stiffness over the workspace: axial and lateral, three planes"),
+                (plot_cloud, "tip stiffness over the workspace: every solved pose"),
+            ):
+                path = f(
+                    m, folder / f"{m.case}_stiffness_{f.__name__.removeprefix('plot_')}.png", label
+                )
+                pics.append((path.name, f"{cap} ({spec.fidelity} model, {spec.step:g} mm grid)"))
+        return pics, {"stiffness_map": m.summary()}, ""
+
+    return extras
 
 
 def build(path: Path, data: dict[str, Any], lines: dict) -> GeneratedCase:

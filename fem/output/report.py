@@ -41,6 +41,11 @@ def _vec(v: list[float] | None, spec: str = ".4g") -> str:
     return "–" if v is None else "[" + ", ".join(format(x, spec) for x in v) + "]"
 
 
+def _dir(v: list[float]) -> str:
+    """A unit direction to three decimals (no −0, no 1e-16 noise)."""
+    return "[" + ", ".join(f"{round(x, 3) + 0.0:.3f}" for x in v) + "]"
+
+
 def ref_cell(v: Any) -> str:
     """A reference value as its source gives it (no rounding): a number, or a range 'a–b'."""
     if isinstance(v, list):
@@ -109,6 +114,112 @@ def budget_table(b: dict, rows: int = 12) -> Table:
             f"load, closure {b['closure_error']:.1e}"
         ),
         numeric=(False, True, True),
+    )
+
+
+def tip_stiffness_table(t: dict) -> Table:
+    """The tip stiffness from the unit loads: along the load, lateral, principal."""
+    rows = []
+    if "along_load_N_per_mm" in t:
+        rows += [
+            ("along the load 1/(aᵀC a) [N/mm]", num(t["along_load_N_per_mm"])),
+            (
+                "|F|/|δ| of the force alone, 1/|C a| [N/mm]",
+                num(t["force_over_displacement_N_per_mm"]),
+            ),
+            *(
+                (f"lateral, along {_dir(d)} [N/mm]", num(k))
+                for d, k in zip(t["lateral_directions"], t["lateral_N_per_mm"], strict=True)
+            ),
+        ]
+    rows += [
+        (f"principal {i + 1}, along {_dir(d)} [N/mm]", num(k))
+        for i, (k, d) in enumerate(
+            zip(
+                t["principal_translational_N_per_mm"],
+                t["principal_translational_directions"],
+                strict=True,
+            )
+        )
+    ]
+    if "principal_rotational_Nmm_per_rad" in t:
+        rows += [
+            (f"rotational {i + 1}, about {_dir(d)} [N·mm/rad]", num(k))
+            for i, (k, d) in enumerate(
+                zip(
+                    t["principal_rotational_Nmm_per_rad"],
+                    t["principal_rotational_axes"],
+                    strict=True,
+                )
+            )
+        ]
+    caption = (
+        f"Tip stiffness from {t['dofs']} unit loads on the step's factorisation ({t['dofs']}×"
+        f"{t['dofs']} compliance C, symmetry error {t['symmetry_error']:.1e}, "
+        f"{'positive definite' if t['positive_definite'] else 'NOT positive definite'}; "
+        "rotations free under a force: principal values of C_tt⁻¹)"
+    )
+    return Table(("stiffness", "value"), tuple(rows), caption=caption, numeric=(False, True))
+
+
+def load_case_table(cases: dict) -> Table:
+    """One row per load case of the run."""
+    rows = tuple(
+        (
+            name,
+            num(c.get("tip_displacement_magnitude_mm")),
+            num(c.get("stiffness_N_per_mm")),
+            num(c.get("von_mises_peak_MPa")),
+            f"{c['residual']:.1e} / {c['equilibrium_error']:.1e}",
+        )
+        for name, c in cases.items()
+    )
+    return Table(
+        (
+            "load case",
+            "tip |δ| [mm]",
+            "K = F/δ [N/mm]",
+            "peak von Mises [MPa]",
+            "residual / equilibrium",
+        ),
+        rows,
+        caption="Load cases, each solved on the step's factorisation",
+        numeric=(False, True, True, True, True),
+    )
+
+
+def stiffness_map_table(m: dict) -> Table:
+    """Stiffness over the workspace (a plugin's map): range of each quantity."""
+    names = {
+        "K_axis_N_per_mm": "along the instrument axis",
+        "K_force_over_displacement_N_per_mm": "|F|/|δ| of an axial force",
+        "K_lateral_1_N_per_mm": "lateral (horizontal)",
+        "K_lateral_2_N_per_mm": "lateral (second)",
+        "K_principal_1_N_per_mm": "softest principal",
+    }
+    rows = tuple(
+        (
+            label,
+            num(m[k]["min"]),
+            num(m[k]["median"]),
+            num(m[k]["max"]),
+            _vec(m[k]["softest_at_mm"]),
+        )
+        for k, label in names.items()
+        if k in m
+    )
+    return Table(
+        ("tip stiffness [N/mm]", "min", "median", "max", "softest at [mm]"),
+        rows,
+        caption=(
+            f"Tip stiffness over the workspace: {m['poses_ok']} poses of a "
+            f"{m['grid']['step']:g} mm grid solved "
+            f"({m['values'].get('structure.fidelity', '')} model), "
+            f"{m['poses_failed']} failed (their models could not be built or solved; marked "
+            f"in the pictures), {m['outside_workspace']} grid points outside the workspace; "
+            f"{m['seconds']:.1f} s"
+        ),
+        numeric=(False, True, True, True, False),
     )
 
 
@@ -466,6 +577,12 @@ def report_blocks(
         out.append(reference_table(res))
     if "compliance_budget" in res:
         out.append(budget_table(res["compliance_budget"]))
+    if "tip_stiffness" in res:
+        out.append(tip_stiffness_table(res["tip_stiffness"]))
+    if res.get("load_cases"):
+        out.append(load_case_table(res["load_cases"]))
+    if res.get("stiffness_map"):
+        out.append(stiffness_map_table(res["stiffness_map"]))
     conv = res.get("mesh_convergence")
     if conv:
         out.append(convergence_paragraph(conv))

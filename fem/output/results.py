@@ -145,6 +145,14 @@ RESULT_KEYS: dict[str, tuple[str, str]] = {
         "(runs with images)",
     ),
     # added by a generated (robot) case through its plugin
+    "stiffness_map": (
+        "N/mm",
+        "the tip stiffness over the workspace (robot cases' workspace.stiffness_map): {case, "
+        "grid, grid_points, poses, poses_ok, poses_failed, outside_workspace, values, seconds, "
+        "K_axis_N_per_mm / K_force_over_displacement_N_per_mm / K_lateral_1_N_per_mm / "
+        "K_lateral_2_N_per_mm / K_principal_1_N_per_mm: {min, median, max, softest_at_mm}, "
+        "errors}; every pose in <case>_stiffness_map.csv",
+    ),
     "architecture": ("", "robot architecture of a generated case (athena1, athena2)"),
     "fidelity": ("", "idealisation of the generated model (beam, solid)"),
     "pose": ("deg, mm", "instrument pose of the structural model: psi, theta, phi, l_ins"),
