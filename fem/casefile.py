@@ -186,18 +186,23 @@ def apply_overrides(data: Any, overrides: list[str], lines: Lines | None = None)
     if not isinstance(data, dict):
         raise InputError("--set needs a case file that is a mapping")
     for item in overrides:
-        if "=" not in item:
-            raise InputError(f"--set {item!r} is not key=value", fix="e.g. --set mesh.size=3")
-        key, raw = item.split("=", 1)
-        try:
-            value = yaml.safe_load(raw)
-        except yaml.YAMLError as exc:
-            raise InputError(
-                f"--set {key}: the value {raw!r} is not valid YAML",
-                fix="quote the whole argument, e.g. --set 'loads.0.total=[0, 0, -30]'",
-            ) from exc
+        key, value = parse_override(item)
         set_value(data, key, value, lines, f"--set {item}")
     return data
+
+
+def parse_override(item: str) -> tuple[str, Any]:
+    """``"a.b=value"`` → ``("a.b", value)``, the value parsed as (safe) YAML."""
+    if "=" not in item:
+        raise InputError(f"--set {item!r} is not key=value", fix="e.g. --set mesh.size=3")
+    key, raw = item.split("=", 1)
+    try:
+        return key, yaml.safe_load(raw)
+    except yaml.YAMLError as exc:
+        raise InputError(
+            f"--set {key}: the value {raw!r} is not valid YAML",
+            fix="quote the whole argument, e.g. --set 'loads.0.total=[0, 0, -30]'",
+        ) from exc
 
 
 def set_value(

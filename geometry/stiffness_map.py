@@ -541,17 +541,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--serial", action="store_true", help="run in this process, without Dask")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     args = p.parse_args(argv)
-    import yaml
-
     try:
-        values = {}
-        for item in args.overrides:
-            if "=" not in item:
-                raise InputError(
-                    f"--set {item!r} is not key=value", fix="e.g. --set structure.fidelity=solid"
-                )
-            k, raw = item.split("=", 1)
-            values[k] = yaml.safe_load(raw)
+        values = dict(casefile.parse_override(item) for item in args.overrides)
         for c in args.cases:  # every case valid before any work (exit 2, nothing written)
             _base_case(str(c.resolve()), tuple(sorted({**MAP_DEFAULTS, **values}.items())))
         args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -99,7 +99,20 @@ class Elimination:
         if not self.equations:
             return []
         if "M" not in self._lu:
-            E0 = sp.vstack([sp.csr_matrix(e.D) @ self.T0[e.end_dofs] for e in self.equations])
+            # E0 = [D_c T0[ends_c]] stacked, from T0's rows directly (a product per connector
+            # costs more than the whole multiplier solve of a small model)
+            r_, c_, v_, base = [], [], [], 0
+            for e in self.equations:  # few connectors; each block vectorised
+                row_of, idx, val = _csr_rows(self.T0, e.end_dofs)
+                k = e.D.shape[0]
+                r_.append(np.repeat(base + np.arange(k), idx.size))
+                c_.append(np.tile(idx, k))
+                v_.append((e.D[:, row_of] * val[None, :]).ravel())
+                base += k
+            E0 = sp.csr_matrix(
+                (np.concatenate(v_), (np.concatenate(r_), np.concatenate(c_))),
+                shape=(base, self.T0.shape[1]),
+            )
             piv = np.concatenate([e.pivots for e in self.equations])
             pos0 = np.searchsorted(self.retained0, piv)
             # sparse LU: M is as large as the connectors' locked components (~10³ on a robot)
@@ -177,8 +190,7 @@ def _substitution(
     holding ``values`` at the kept positions of ``rest[i_c]`` (``i_r`` ascending, as
     ``np.nonzero`` gives it).  Built as CSR directly, columns sorted in every row."""
     per_row = np.ones(n, np.int64)
-    per_row[piv] = 0
-    np.add.at(per_row, piv[i_r], 1)
+    per_row[piv] = np.bincount(i_r, minlength=piv.size)
     indptr = np.concatenate([[0], np.cumsum(per_row)])
     indices = np.empty(indptr[-1], np.int64)
     data = np.empty(indptr[-1])
@@ -243,36 +255,46 @@ def kinematic_rows(
     nodes = np.asarray(nodes, dtype=np.int64)
     nodes = nodes[nodes != ref]
     comps = [int(c) for c in comps]
-    slaves, rows, masters, coefs = [], [], [], []
     d = X[nodes] - X[ref]
     S = _skew_rows(d)
-    count = 0
     ref_dof = dm.offset[ref]
-    for c in comps:  # at most 6 passes, each vectorised over the nodes
-        if c < 3:
-            sel = np.arange(nodes.size)
-            s = dm.offset[nodes] + c
-            r_idx = count + sel
-            m = [np.full(sel.size, ref_dof + c)]
-            k = [np.ones(sel.size)]
-            r = [r_idx]
-            for j in range(3):
-                m.append(np.full(sel.size, ref_dof + 3 + j))
-                k.append(S[:, c, j])
-                r.append(r_idx)
-        else:
-            sel = np.nonzero(dm.ndof[nodes] == 6)[0]
-            s = dm.offset[nodes[sel]] + c
-            r_idx = count + np.arange(sel.size)
-            m, k, r = [np.full(sel.size, ref_dof + c)], [np.ones(sel.size)], [r_idx]
-        slaves.append(s)
-        rows += r
-        masters += m
-        coefs += k
-        count += s.size
+    off = dm.offset[nodes]
+    six = np.nonzero(dm.ndof[nodes] == 6)[0]  # rotations couple only 6-DOF nodes
+    sizes = [nodes.size if c < 3 else six.size for c in comps]
+    starts = np.cumsum([0, *sizes[:-1]])
+    # slaves component by component (their order numbers the rows), then the entries of
+    # every translational row at once (u_n = u_ref + θ_ref × d: four masters) and of every
+    # rotational row (θ_n = θ_ref): no pass per component (a robot has dozens of couplings)
+    slave = np.concatenate(
+        [off + c if c < 3 else off[six] + c for c in comps] or [np.zeros(0, np.int64)]
+    )
+    t = [i for i, c in enumerate(comps) if c < 3]
+    q = [i for i, c in enumerate(comps) if c >= 3]
+    rows, masters, coefs = [], [], []
+    if t:
+        C = np.array([comps[i] for i in t])
+        r_t = starts[t][:, None] + np.arange(nodes.size)[None, :]  # (nt, n)
+        nt, n = r_t.shape
+        rows.append(np.repeat(r_t[..., None], 4, axis=2).ravel())
+        m = np.empty((nt, n, 4), np.int64)
+        m[..., 0] = (ref_dof + C)[:, None]
+        m[..., 1:] = ref_dof + 3 + np.arange(3)
+        masters.append(m.ravel())
+        k = np.empty((nt, n, 4))
+        k[..., 0] = 1.0
+        k[..., 1:] = S[:, C, :].transpose(1, 0, 2)
+        coefs.append(k.ravel())
+    if q:
+        C = np.array([comps[i] for i in q])
+        r_q = starts[q][:, None] + np.arange(six.size)[None, :]
+        rows.append(r_q.ravel())
+        masters.append(np.broadcast_to((ref_dof + C)[:, None], r_q.shape).ravel())
+        coefs.append(np.ones(r_q.size))
+    if not rows:
+        e = np.zeros(0, np.int64)
+        return Rows(name, slave, np.zeros(slave.size), e, e, np.zeros(0))
     r_all, m_all, k_all = np.concatenate(rows), np.concatenate(masters), np.concatenate(coefs)
     keep = k_all != 0
-    slave = np.concatenate(slaves)
     return Rows(name, slave, np.zeros(slave.size), r_all[keep], m_all[keep], k_all[keep])
 
 
@@ -422,7 +444,9 @@ def eliminate(model: Model, dm: DofMap) -> Elimination:
         on_b[t_col[row_of >= 6]] = True
         piv_l = _pick_pivots(E, on_b[nz], where, c, dm, end_dofs, owner_of, names)
         piv = cols[piv_l]
-        rest_l = np.setdiff1d(np.arange(cols.size), piv_l)
+        not_piv = np.ones(cols.size, bool)
+        not_piv[piv_l] = False
+        rest_l = np.flatnonzero(not_piv)
         rest = cols[rest_l]
         # u_p = Ep⁻¹ (rhs − E_rest ū_rest)
         Einv = np.linalg.inv(E[:, piv_l])
@@ -491,7 +515,8 @@ def _pick_pivots(
     for cand in (np.nonzero(on_b)[0], np.arange(E.shape[1])):
         if cand.size < k:
             continue
-        _, Rq, perm = la.qr(E[:, cand], mode="economic", pivoting=True)
+        # R alone (no Q) of the pivoted QR: its diagonal ranks the columns
+        Rq, perm = la.qr(E[:, cand], mode="r", pivoting=True, check_finite=False)
         diag = np.abs(np.diag(Rq))
         if diag.size >= k and diag[k - 1] > 1e-10 * diag[0]:
             return np.sort(cand[perm[:k]])
