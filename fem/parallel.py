@@ -81,13 +81,28 @@ def cluster(scheduler: str | None = None, workers: int | None = None, quiet: boo
             client.close()
         return
     n = workers or os.cpu_count() or 1
-    lc = LocalCluster(
-        n_workers=n,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        silence_logs=logging.WARNING,
+    import dask
+
+    # The workers' statistical profiler (a stack sample every 10 ms) and their system and
+    # memory monitors took 25 % of a beam-model map's time (measured: 300 poses in 18.4 s
+    # on one worker, 14.6 s without them, 14.5 s in a plain process); a local cluster is
+    # ours, so the profiler is off and the monitors look every 1-2 s instead of 0.1-0.5 s
+    # (an existing cluster, --scheduler, is left as it is).
+    quiet_workers = dask.config.set(
+        {
+            "distributed.worker.profile.enabled": False,
+            "distributed.admin.system-monitor.interval": "2s",
+            "distributed.worker.memory.monitor-interval": "1s",
+        }
     )
+    with quiet_workers:  # read by the workers as they start: no global change here
+        lc = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.WARNING,
+        )
     client = Client(lc)
     try:
         yield client
