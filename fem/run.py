@@ -79,6 +79,25 @@ def summary_table(res: dict) -> str:
     ]
     if "stiffness_force_only_N_per_mm" in res:
         rows.append(("K from the force alone", f"{res['stiffness_force_only_N_per_mm']:.5g} N/mm"))
+    t = res.get("tip_stiffness")
+    if t and "along_load_N_per_mm" in t:
+        lat = " / ".join(f"{k:.4g}" for k in t["lateral_N_per_mm"])
+        rows.append(
+            (
+                "tip stiffness (unit loads)",
+                f"{t['along_load_N_per_mm']:.5g} N/mm along the load, lateral {lat} N/mm",
+            )
+        )
+    m = res.get("stiffness_map")
+    if m and "K_axis_N_per_mm" in m:
+        k = m["K_axis_N_per_mm"]
+        rows.append(
+            (
+                "stiffness map",
+                f"{m['poses_ok']} poses ({m['poses_failed']} failed): K along the axis "
+                f"{k['min']:.4g}-{k['max']:.4g} N/mm, median {k['median']:.4g}",
+            )
+        )
     if "compliance_budget" in res:
         b = res["compliance_budget"]
         top = sorted([*b["parts"].items(), *b["joints"].items()], key=lambda kv: -kv[1]["share"])[
