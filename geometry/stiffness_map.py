@@ -163,6 +163,15 @@ def pose_row(base, tip: np.ndarray) -> dict[str, Any]:
     if t is None:
         row.update(status="error", error="the model has no 6-DOF tip")
         return row
+    c = t["self_check"]
+    if not c["passed"]:  # an uncertain stiffness is not a map value
+        row.update(
+            status="error",
+            error=f"SolverError: the unit loads missed the self-check (residual "
+            f"{max(c['residual']):.1e}, equilibrium {max(c['equilibrium_error']):.1e}, limit "
+            f"{c['tolerance']:.0e})",
+        )
+        return row
     row.update(
         status="ok",
         K_axis_N_per_mm=t["along_load_N_per_mm"],
@@ -494,6 +503,7 @@ def write_map(m: StiffnessMap, out: Path, label: str) -> list[Path]:
     import json
 
     stem = f"{m.case}_stiffness_map"
+    out.mkdir(parents=True, exist_ok=True)
     write_csv(out / f"{stem}.csv", m.rows, COLUMNS)
     (out / f"{stem}.json").write_text(json.dumps(m.summary(), indent=2, default=str) + "\n")
     return [

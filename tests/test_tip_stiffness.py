@@ -141,3 +141,25 @@ def test_load_case_names_must_differ():
     )
     with pytest.raises(InputError, match="load case names repeat: a"):
         case.run()
+
+
+def test_unit_loads_missing_their_check_warn_and_leave_the_step(monkeypatch):
+    # An ill-conditioned model (ATHENA-2's solid: unit moments at 1.0e-6) may solve the
+    # step within the tolerance and a unit load just outside it. The step's results stand;
+    # the tip stiffness is marked uncertain (a warning, the report's caption) and a map
+    # does not use it.
+    from fem.solve import analysis
+    from geometry import stiffness_map as sm
+
+    real = analysis._unit_checks
+
+    def failing(*args):
+        c = real(*args)
+        return {**c, "residual": [10 * c["tolerance"], *c["residual"][1:]], "passed": False}
+
+    monkeypatch.setattr(analysis, "_unit_checks", failing)
+    res = api.run(BAR)
+    assert res["stiffness_N_per_mm"] > 0 and res["tip_stiffness"]["self_check"]["passed"] is False
+    assert any("tip stiffness is uncertain" in w for w in res["warnings"])
+    m = sm.stiffness_map(ROOT / "cases/athena1.yaml", tips=[[100.0, 0.0, -200.0]], progress=False)
+    assert m.rows[0]["status"] == "error" and "missed the self-check" in m.rows[0]["error"]

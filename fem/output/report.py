@@ -159,6 +159,12 @@ def tip_stiffness_table(t: dict) -> Table:
         f"{'positive definite' if t['positive_definite'] else 'NOT positive definite'}; "
         "rotations free under a force: principal values of C_tt⁻¹)"
     )
+    c = t.get("self_check")
+    if c and not c["passed"]:
+        caption += (
+            f". UNCERTAIN: the unit loads solved only to a residual of {max(c['residual']):.1e}"
+            f" / equilibrium {max(c['equilibrium_error']):.1e} (limit {c['tolerance']:.0e})"
+        )
     return Table(("stiffness", "value"), tuple(rows), caption=caption, numeric=(False, True))
 
 

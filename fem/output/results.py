@@ -129,8 +129,9 @@ RESULT_KEYS: dict[str, tuple[str, str]] = {
         "principal_rotational_Nmm_per_rad and _axes, scaled_eigenvalues_N_per_mm (of S K S, "
         "rotations at length_scale_mm), direction (the tip force's), along_load_N_per_mm "
         "1/(aᵀC_tt a), force_over_displacement_N_per_mm 1/|C_tt a| (the paper's K without "
-        "gravity), lateral_directions, lateral_N_per_mm}: from unit loads at the tip on the "
-        "step's factorisation",
+        "gravity), lateral_directions, lateral_N_per_mm, self_check {residual, "
+        "equilibrium_error (per unit load), tolerance, passed}}: from unit loads at the tip on "
+        "the step's factorisation; a failed self_check is a warning",
     ),
     "load_cases": (
         "mm, N, N/mm, MPa",
@@ -339,7 +340,26 @@ def tip_stiffness_entry(model: Model, sol: Solution, tip: str | None) -> dict[st
     X = model.points
     L = float(np.max(X.max(axis=0) - X.min(axis=0))) or 1.0
     ts = tip_stiffness(sol.unit_loads, sol.unit_responses, F if np.any(F) else None, L)
-    return {"tip_stiffness": tip_stiffness_results(ts)}
+    return {"tip_stiffness": {**tip_stiffness_results(ts), "self_check": sol.unit_checks}}
+
+
+def _unit_check_warnings(sol: Solution) -> list[str]:
+    c = sol.unit_checks
+    if c is None or c["passed"]:
+        return []
+    tol = c["tolerance"]
+    names = ("ux", "uy", "uz", "rx", "ry", "rz")
+    bad = [
+        names[j]
+        for j, (r, e) in enumerate(zip(c["residual"], c["equilibrium_error"], strict=True))
+        if not (r < tol and e < tol)
+    ]
+    return [
+        f"the tip stiffness is uncertain: its unit loads along {', '.join(bad)} solved to a "
+        f"relative residual of {max(c['residual']):.1e} and an equilibrium error of "
+        f"{max(c['equilibrium_error']):.1e} (limit {tol:.0e}; the step itself passed); the "
+        "model is ill-conditioned (reference points on long lever arms, near-mechanisms)"
+    ]
 
 
 def load_case_results(model: Model, sol: Solution, tip: str | None) -> dict[str, Any]:
@@ -495,7 +515,11 @@ def build_results(
         weight_by_part_N={
             k: v * plausibility.GRAVITY_MM_S2 / 1e3 for k, v in mass.items()
         },  # kg·m/s²
-        warnings=[*(warnings or []), *plausibility.result_warnings(model, umax, utilisation)],
+        warnings=[
+            *(warnings or []),
+            *plausibility.result_warnings(model, umax, utilisation),
+            *_unit_check_warnings(sol),
+        ],
         connector_forces=sol.connector_forces if connectors else None,
         connector_motion=sol.connector_motion if connectors else None,
         extra={

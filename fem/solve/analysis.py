@@ -48,6 +48,8 @@ class Solution:
         unit_loads: ``(n_dofs, k)`` sparse load columns of ``analyse(unit_loads=…)``.
         unit_responses: ``(n_dofs, k)`` displacement under each of them (mm, rad per N or
             N·mm), prescribed values excluded: flexibility columns.
+        unit_checks: their self-check, ``{residual, equilibrium_error}`` per column,
+            ``tolerance`` and ``passed`` (not raised: see :func:`_unit_checks`).
     """
 
     model: Model
@@ -68,6 +70,7 @@ class Solution:
     load_cases: dict = field(default_factory=dict)
     unit_loads: sp.csr_matrix | None = None
     unit_responses: np.ndarray | None = None
+    unit_checks: dict | None = None
 
 
 @dataclass(frozen=True)
@@ -354,11 +357,11 @@ def analyse(
             cases[lc.name] = LoadCaseSolution(
                 lc.name, uc, fc, reac, Uc[:, :3].copy(), Uc[:, 3:].copy(), st, cf_, cm_, ch
             )
-        unit_u = None
+        unit_u, unit_checks = None, None
         if n_units:
             Zu = Z[:, Z.shape[1] - n_units :]
             unit_u = el.T @ Zu
-            _unit_checks(model, dm, el, K, Kr, E, Zu, unit_u, tol)
+            unit_checks = _unit_checks(model, dm, el, K, Kr, E, Zu, unit_u, tol)
     reactions, U, stresses, cf, cm, checks = main
     info = {"method": fac.method, **{k: v for k, v in fac.info.items() if k != "rtol"}}
     info["check_tolerance"] = tol  # the residual the self-check demanded
@@ -381,6 +384,7 @@ def analyse(
         cases,
         E if n_units else None,
         unit_u,
+        unit_checks,
     )
 
 
@@ -411,8 +415,14 @@ def _recover(model, dm, el, K, Kr, f, fr, ur, u, tol, acc, recover_stresses):
     return reactions, U, stresses, cf, cm, checks
 
 
-def _unit_checks(model, dm, el, K, Kr, E, Zu, unit_u, tol) -> None:
-    """Residual and equilibrium of the unit-load columns, all columns at once."""
+def _unit_checks(model, dm, el, K, Kr, E, Zu, unit_u, tol) -> dict:
+    """Residual and equilibrium of the unit-load columns, all columns at once.
+
+    Not raised: the unit loads are derived results (the tip stiffness), so a column that
+    misses the tolerance is reported with the result (``passed`` false; results.json warns,
+    a stiffness map marks the pose failed) instead of discarding the step's checked solution.
+    A pure unit moment is the hardest column: its applied resultant is 1/L of a unit force's
+    in the scaled equilibrium measure, so its reactions' rounding weighs L times more."""
     Fr = (el.T.T @ E).toarray()
     res = np.linalg.norm(Kr @ Zu - Fr, axis=0) / np.maximum(np.linalg.norm(Fr, axis=0), 1e-300)
     Ef = E.toarray()
@@ -425,12 +435,12 @@ def _unit_checks(model, dm, el, K, Kr, E, Zu, unit_u, tol) -> None:
         applied = resultant(dm, X, Ef[:, j]) * scale
         total = applied + resultant(dm, X, reactions[:, j]) * scale
         eq[j] = np.linalg.norm(total) / max(float(np.linalg.norm(applied)), 1e-300)
-    if not (np.all(res < tol) and np.all(eq < tol)):
-        raise SolverError(
-            f"self-check failed on the tip's unit loads: relative residual {res.max():.2e}, "
-            f"equilibrium error {eq.max():.2e} (both should be < {tol:.0e}); the model is "
-            "probably ill-conditioned — check for near-mechanisms (very soft connector springs)"
-        )
+    return {
+        "residual": res.tolist(),
+        "equilibrium_error": eq.tolist(),
+        "tolerance": tol,
+        "passed": bool(np.all(res < tol) and np.all(eq < tol)),
+    }
 
 
 def _solve_and_probe(model, dm, el, K, Kr, fr, fac, D) -> np.ndarray:
