@@ -399,23 +399,36 @@ def plot_slices(m: StiffnessMap, path: Path, label: str) -> Path:
     ok = m.ok
     names = "XYZ"
     planes = ((1, 0, 2), (2, 0, 1), (0, 1, 2))  # (normal, horizontal, vertical): y, z, x cuts
-    fig, axes = plt.subplots(len(QUANTITIES), 3, figsize=(14, 4.2 * len(QUANTITIES)), squeeze=False)
+    fig, axes = plt.subplots(
+        len(QUANTITIES),
+        3,
+        figsize=(15, 4.6 * len(QUANTITIES)),
+        squeeze=False,
+        layout="constrained",
+    )
+    step = m.grid.step
     for qi, (q, qlabel) in enumerate(QUANTITIES):
         v = _values(m, q)
         good = ok & np.isfinite(v) & (v > 0)
         norm = LogNorm(v[good].min(), v[good].max()) if good.any() else None
+        mesh = None
         for pi, (nrm, h, vert) in enumerate(planes):
             ax = axes[qi][pi]
             on = ijk[:, nrm] == centre[nrm] if len(P) else np.zeros(0, bool)
             s = on & good
-            sc = ax.scatter(
-                P[s, h], P[s, vert], c=v[s], norm=norm, cmap="viridis", marker="s", s=14
-            )
+            if on.any():  # one cell per grid point of the plane; empty cells stay blank
+                ih, iv = ijk[on, h], ijk[on, vert]
+                h0, v0 = ih.min(), iv.min()
+                A = np.full((iv.max() - v0 + 1, ih.max() - h0 + 1), np.nan)
+                A[ijk[s, vert] - v0, ijk[s, h] - h0] = v[s]
+                xe = ax0[h] + (np.arange(h0, ih.max() + 2) - 0.5) * step
+                ye = ax0[vert] + (np.arange(v0, iv.max() + 2) - 0.5) * step
+                mesh = ax.pcolormesh(xe, ye, A, norm=norm, cmap="viridis")
             bad = on & ~ok
             if bad.any():
-                ax.scatter(P[bad, h], P[bad, vert], c="red", marker="x", s=16, label="model failed")
+                ax.scatter(P[bad, h], P[bad, vert], c="red", marker="x", s=20, label="model failed")
                 ax.legend(fontsize=7, loc="lower right")
-            cut = ax0[nrm] + centre[nrm] * m.grid.step
+            cut = ax0[nrm] + centre[nrm] * step
             ax.set(
                 xlabel=f"{names[h]} [mm]",
                 ylabel=f"{names[vert]} [mm]",
@@ -423,8 +436,8 @@ def plot_slices(m: StiffnessMap, path: Path, label: str) -> Path:
                 aspect="equal",
             )
             ax.tick_params(labelsize=7)
-            if norm is not None and pi == 2:
-                fig.colorbar(sc, ax=axes[qi].tolist(), shrink=0.8, label=qlabel)
+        if mesh is not None and norm is not None:
+            fig.colorbar(mesh, ax=axes[qi].tolist(), shrink=0.85, label=qlabel)
     fig.suptitle(
         f"{label}: tip stiffness over the workspace ({m.values.get('structure.fidelity', '?')} "
         f"model, {m.grid.step:g} mm grid; {int(ok.sum())} poses solved, "

@@ -144,7 +144,7 @@ def test_solid_run_has_complete_results(solid_run):
     written = json.loads((out / "results.json").read_text())
     assert set(written) <= set(RESULT_KEYS)
     conv = written["mesh_convergence"]  # the default mesh is a level of the committed study
-    assert conv["applies"] and conv["this_level"] == 2
+    assert conv["applies"] and conv["this_level"] == 1  # of 1.19, 1, 0.84
     if "discretisation_error" in conv:  # a Richardson estimate (ATHENA-2)
         assert 0 < conv["discretisation_error"] < 0.05
     else:  # or the reason there is none (ATHENA-1's three levels are not asymptotic)

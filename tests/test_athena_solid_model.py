@@ -158,7 +158,9 @@ def test_every_joint_has_two_coupled_surfaces_of_the_ideal_area(built):
 @pytest.mark.slow
 def test_locked_model_solves_and_balances_load_and_weight(built):
     _, spec, topo, data, mesh, vols = built
-    sol = analyse(build(data, mesh))  # raises MechanismError if the locked robot moves
+    # pardiso as the robot cases set it: 'auto' may take AMG-CG when the test process leaves
+    # little memory free, and AMG-CG does not converge on these constrained models
+    sol = analyse(build(data, mesh), "pardiso")  # raises MechanismError if the robot moves
     assert sol.checks["residual"] < 1e-6
     assert sol.checks["equilibrium_error"] < 1e-6
     weight = 9810.0 * sum(
