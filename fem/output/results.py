@@ -163,6 +163,12 @@ RESULT_KEYS: dict[str, tuple[str, str]] = {
     "assumptions": ("", "what the generated model assumes (a reader must see it)"),
     "analysis_note": ("", "how this analysis differs from the reference's"),
     "model_fingerprint": ("", "sha256 of the generated model's inputs (studies match runs by it)"),
+    "solid_mesh_level": (
+        "",
+        "solid models: {size_factor, curved_face_elements_per_2pi, uniform_refinement}: this "
+        "mesh's level (structure.solid.size_factor) and whether it is a uniform refinement of "
+        "the default mesh (factors above 1.23 keep the curved faces' minimum resolution)",
+    ),
     "fillet_radius_by_part_mm": (
         "mm",
         "solid models: {part: {boss (its joints): fillet radius where links and blocks run "
