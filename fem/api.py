@@ -101,7 +101,7 @@ def tip_unit_loads(model: Model, case: Any):
     from fem.solve.compliance import tip_load_columns
 
     tip = case.output.tip
-    if tip is None or not case.output.tip_stiffness:
+    if tip is None or case.output.tip_stiffness is False:
         return None
     return tip_load_columns(build_dofmap(model), tip_nodes(model, tip))
 
@@ -123,6 +123,7 @@ def solve(
         c.solver.rtol,
         unit_loads=tip_unit_loads(prep.model, c),
         recover_stresses=recover_stresses,
+        unit_loads_optional=c.output.tip_stiffness is None,
     )
     res = build_results(prep.name, sol, c.output.tip, prep.notes)
     if prep.generated is not None:

@@ -269,6 +269,7 @@ def run_case(
             timer,
             case.solver.rtol,
             unit_loads=tip_unit_loads(model, case),
+            unit_loads_optional=case.output.tip_stiffness is None,
         )
         res = build_results(name, sol, case.output.tip, notes)
         for note in res.warnings[len(notes) :]:

@@ -163,3 +163,16 @@ def test_unit_loads_missing_their_check_warn_and_leave_the_step(monkeypatch):
     assert any("tip stiffness is uncertain" in w for w in res["warnings"])
     m = sm.stiffness_map(ROOT / "cases/athena1.yaml", tips=[[100.0, 0.0, -200.0]], progress=False)
     assert m.rows[0]["status"] == "error" and "missed the self-check" in m.rows[0]["error"]
+
+
+def test_tip_stiffness_by_default_only_with_a_direct_solver():
+    # AMG-CG would pay a CG solve per unit load: by default it skips them; true forces them
+    case = api.load(SOLID).with_values({"mesh.size": 5, "solver.method": "amg"})
+    assert "tip_stiffness" not in case.run(stresses=False).results
+    forced = case.with_values({"output.tip_stiffness": True}).run(stresses=False)
+    direct = api.load(SOLID).with_values({"mesh.size": 5}).run(stresses=False)
+    assert forced["tip_stiffness"]["force_over_displacement_N_per_mm"] == pytest.approx(
+        direct["tip_stiffness"]["force_over_displacement_N_per_mm"], rel=1e-6
+    )  # AMG-CG to rtol 1e-10 against the direct solve
+    off = api.load(BAR).with_values({"output.tip_stiffness": False}).run()
+    assert "tip_stiffness" not in off.results

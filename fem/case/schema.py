@@ -270,10 +270,12 @@ class OutputSpec(Strict):
         gt=0,
     )
     camera: CameraSpec = F(CameraSpec(), doc="the view of the images")
-    tip_stiffness: bool = F(
-        True,
+    tip_stiffness: bool | None = F(
+        None,
         doc="with output.tip: the tip's compliance and stiffness matrices from unit loads on "
-        "the step's factorisation (6×6 at a 6-DOF tip, 3×3 at a set of solid nodes)",
+        "the step's factorisation (6×6 at a 6-DOF tip, 3×3 at a set of solid nodes); default: "
+        "with a direct solver (a few back-substitutions), not with AMG-CG (a CG solve per unit "
+        "load); true or false forces it",
     )
 
 

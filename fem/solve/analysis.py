@@ -258,6 +258,7 @@ def analyse(
     rtol: float = 1e-10,
     unit_loads: sp.spmatrix | None = None,
     recover_stresses: bool = True,
+    unit_loads_optional: bool = False,
 ) -> Solution:
     """Run the linear static analysis of ``model``: its step, its load cases
     (:attr:`Model.load_cases`) and the columns of ``unit_loads``, all on one factorisation.
@@ -268,6 +269,8 @@ def analyse(
         unit_loads: ``(n_dofs, k)`` load columns (e.g. 1 N or 1 N·mm on one DOF each) whose
             responses are flexibility columns (:attr:`Solution.unit_responses`; the 6×6 tip
             compliance of :mod:`fem.solve.compliance`).
+        unit_loads_optional: drop ``unit_loads`` when the solver is AMG-CG (each column
+            would cost a CG solve; direct solvers take them for a few back-substitutions).
         recover_stresses: False skips the stress and connector-force recovery
             (stiffness-only runs: maps, sweeps); ``stresses``, ``connector_forces`` and
             ``connector_motion`` are then empty. Residual and equilibrium are still checked.
@@ -301,6 +304,8 @@ def analyse(
         except SolverError:
             mechanism.diagnose(model, dm, el, K, Kr)  # raises MechanismError if it finds one
             raise
+    if unit_loads_optional and fac.method == "amg":
+        unit_loads = None
     E = sp.csr_matrix((dm.n_dofs, 0)) if unit_loads is None else sp.csr_matrix(unit_loads)
     if E.shape[0] != dm.n_dofs:
         raise ValueError(f"unit_loads must have {dm.n_dofs} rows, got {E.shape[0]}")
