@@ -213,7 +213,7 @@ class Case:
         data = copy.deepcopy(self.data)
         lines = copy.deepcopy(self.lines)
         for key, value in values.items():
-            casefile.set_value(data, key, _plain(value), lines, f"api: {key}={value!r}")
+            casefile.set_value(data, key, casefile.plain(value), lines, f"api: {key}={value!r}")
         return Case(self.path, data, lines)
 
     def prepare(self, timer: Timer | None = None) -> Prepared:
@@ -269,14 +269,3 @@ def load(path: str | Path) -> Case:
 def run(path: str | Path, values: Mapping[str, Any] | None = None, **kw: Any) -> Result:
     """``load(path).with_values(values).run(**kw)`` in one call."""
     return load(path).with_values(values or {}).run(**kw)
-
-
-def _plain(v: Any) -> Any:
-    """numpy scalars and arrays as plain Python (the schema validates plain data)."""
-    if isinstance(v, np.ndarray):
-        return v.tolist()
-    if isinstance(v, np.generic):
-        return v.item()
-    if isinstance(v, tuple):
-        return [_plain(x) for x in v]
-    return v

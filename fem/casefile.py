@@ -23,6 +23,7 @@ import typing
 from pathlib import Path
 from typing import Annotated, Any
 
+import numpy as np
 import yaml
 from pydantic import AfterValidator, BaseModel, ValidationError
 
@@ -267,6 +268,23 @@ def set_value(
     if lines is not None:
         lines.overrides[tuple(loc)] = label or f"--set {key}={value!r}"
     return data
+
+
+def plain(v: Any) -> Any:
+    """YAML-safe plain data: numpy scalars/arrays to floats and lists."""
+    if isinstance(v, dict):
+        return {str(k): plain(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [plain(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return plain(v.tolist())
+    if isinstance(v, np.floating):
+        return float(v)
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.generic):  # np.bool_ and the rest
+        return v.item()
+    return v
 
 
 # --- pydantic errors → InputError --------------------------------------------------------

@@ -114,7 +114,7 @@ def variants(spec: SweepSpec) -> list[dict[str, Any]]:
         }
         keys = list(axes)
         return [
-            {k: _plain(x) for k, x in zip(keys, combo, strict=True)}
+            {k: casefile.plain(x) for k, x in zip(keys, combo, strict=True)}
             for combo in itertools.product(*axes.values())
         ]
     if spec.list_ is not None:
@@ -134,12 +134,6 @@ def variant_id(values: dict[str, Any]) -> str:
     """A stable id of a variant's values (its record in ``variants.jsonl``)."""
     text = json.dumps(values, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
-
-
-def _plain(x: Any) -> Any:
-    import numpy as np
-
-    return x.item() if isinstance(x, np.generic) else x
 
 
 def lookup(results: dict[str, Any], key: str) -> Any:
@@ -274,22 +268,26 @@ def run_sweep(
 
 def write_outputs(out, spec, sweep_path, ids, all_vars, records, wall, ran, client) -> dict:
     """``sweep.csv``, ``sweep.json`` and ``sweep.png`` from the records (temp + rename)."""
-    import csv
+    from fem.output.tables import write_csv
 
     params = list(dict.fromkeys(k for v in all_vars for k in v))
     cols = ["variant", "id", *params, "status", *spec.outputs, "seconds", "error"]
+    table = []
+    for n, (vid, vals) in enumerate(zip(ids, all_vars, strict=True)):
+        r = records.get(vid, {"status": "missing"})
+        table.append(
+            {
+                "variant": n,
+                "id": vid,
+                **vals,
+                **(r.get("outputs") or {}),
+                "status": r["status"],
+                "seconds": r.get("seconds"),
+                "error": r.get("error"),
+            }
+        )
     tmp = out / "sweep.csv.tmp"
-    with tmp.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(cols)
-        for n, (vid, vals) in enumerate(zip(ids, all_vars, strict=True)):
-            r = records.get(vid, {"status": "missing"})
-            outs = r.get("outputs") or {}
-            w.writerow(
-                [n, vid, *(vals.get(p, "") for p in params), r["status"]]
-                + [_cell(outs.get(k)) for k in spec.outputs]
-                + [r.get("seconds", ""), r.get("error", "")]
-            )
+    write_csv(tmp, table, cols)
     tmp.replace(out / "sweep.csv")
     recs = [records[i] for i in ids if i in records]
     ok = [r for r in recs if r["status"] == "ok"]
@@ -317,10 +315,6 @@ def write_outputs(out, spec, sweep_path, ids, all_vars, records, wall, ran, clie
     (out / "sweep.json.tmp").replace(out / "sweep.json")
     plot_sweep(out / "sweep.png", params, spec.outputs, all_vars, ids, records, sweep_path.stem)
     return summary
-
-
-def _cell(v: Any) -> Any:
-    return "" if v is None else (f"{v:.10g}" if isinstance(v, float) else v)
 
 
 def plot_sweep(path, params, outputs, all_vars, ids, records, title) -> None:

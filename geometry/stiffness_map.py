@@ -32,6 +32,7 @@ import numpy as np
 
 from fem import casefile
 from fem.errors import InputError
+from fem.output.tables import write_csv
 
 COLUMNS = (
     "x_mm",
@@ -343,24 +344,6 @@ def stiffness_map(
         time.perf_counter() - t0,
         workers,
     )
-
-
-def write_csv(path: Path, rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> None:
-    """Rows as CSV (floats with 10 significant digits; empty cells for None)."""
-    import csv
-
-    with path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(columns)
-        for r in rows:
-            w.writerow(
-                [
-                    ""
-                    if r.get(c) is None
-                    else (f"{r[c]:.10g}" if isinstance(r[c], float) else r[c])
-                    for c in columns
-                ]
-            )
 
 
 # --- pictures -------------------------------------------------------------------------

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from fem import casefile
 from fem.errors import InputError
 from fem.mesh.topology import MeshData
 
@@ -73,24 +74,9 @@ def builder(architecture: Any, where: str) -> Builder:
     return known[architecture].load()
 
 
-def _plain(v: Any) -> Any:
-    """YAML-safe plain data: numpy scalars/arrays to floats and lists."""
-    if isinstance(v, dict):
-        return {str(k): _plain(x) for k, x in v.items()}
-    if isinstance(v, list | tuple):
-        return [_plain(x) for x in v]
-    if isinstance(v, np.ndarray):
-        return _plain(v.tolist())
-    if isinstance(v, np.floating):
-        return float(v)
-    if isinstance(v, np.integer):
-        return int(v)
-    return v
-
-
 def plain_case_data(gen: GeneratedCase) -> dict[str, Any]:
     """The generated mapping with ``mesh.file`` pointing at the written mesh."""
-    data = _plain(gen.data)
+    data = casefile.plain(gen.data)
     data["mesh"] = {"file": PLAIN_MESH}
     # its own name, so that rerunning it writes beside the run that generated it
     # (reports/<name>-model/) instead of into the folder that holds it

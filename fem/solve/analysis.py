@@ -432,14 +432,9 @@ def _unit_checks(model, dm, el, K, Kr, E, Zu, unit_u, tol) -> dict:
     res = np.linalg.norm(Kr @ Zu - Fr, axis=0) / np.maximum(np.linalg.norm(Fr, axis=0), 1e-300)
     Ef = E.toarray()
     reactions = _support_reactions(model, el, el.multipliers(K @ unit_u - Ef))
-    X = model.points
-    L = float(np.linalg.norm(X.max(axis=0) - X.min(axis=0))) or 1.0
-    scale = np.array([1, 1, 1, 1 / L, 1 / L, 1 / L])
-    eq = np.empty(E.shape[1])
-    for j in range(E.shape[1]):  # few columns (six); each resultant is vectorised
-        applied = resultant(dm, X, Ef[:, j]) * scale
-        total = applied + resultant(dm, X, reactions[:, j]) * scale
-        eq[j] = np.linalg.norm(total) / max(float(np.linalg.norm(applied)), 1e-300)
+    eq = np.array(  # few columns (six); each resultant is vectorised
+        [_equilibrium_error(dm, model.points, Ef[:, j], reactions[:, j]) for j in range(E.shape[1])]
+    )
     return {
         "residual": res.tolist(),
         "equilibrium_error": eq.tolist(),
@@ -501,22 +496,26 @@ def _support_reactions(model: Model, el: Elimination, lam: np.ndarray) -> np.nda
     return R
 
 
-def _checks(model, dm, Kr, fr, ur, f, reactions, K, u, tol: float) -> dict:
-    res = np.linalg.norm(Kr @ ur - fr) / max(np.linalg.norm(fr), 1e-300)
-    X = model.points
+def _equilibrium_error(dm: DofMap, X: np.ndarray, f: np.ndarray, reactions: np.ndarray) -> float:
+    """DESIGN.md: |Σ R + Σ F| / |Σ F|, forces and moments / model size.  When the applied
+    loads cancel or vanish (a model driven by prescribed displacements) that reference is
+    ~0; the gross nodal loads and reactions are used instead, so the check still measures
+    relative imbalance."""
     L = float(np.linalg.norm(X.max(axis=0) - X.min(axis=0))) or 1.0
     scale = np.array([1, 1, 1, 1 / L, 1 / L, 1 / L])
     applied = resultant(dm, X, f) * scale
-    total = (resultant(dm, X, f) + resultant(dm, X, reactions)) * scale
-    # DESIGN.md: |Σ R + Σ F| / |Σ F|.  When the applied loads cancel or vanish (a model
-    # driven by prescribed displacements) that reference is ~0; use the gross nodal
-    # loads and reactions instead so the check still measures relative imbalance.
+    total = applied + resultant(dm, X, reactions) * scale
     gross = float(np.abs(f).sum() + np.abs(reactions).sum())
     denom = float(np.linalg.norm(applied))
     if denom < 1e-6 * gross:
         denom = gross
-    denom = max(denom, 1e-300)
-    eq = float(np.linalg.norm(total) / denom)
+    return float(np.linalg.norm(total) / max(denom, 1e-300))
+
+
+def _checks(model, dm, Kr, fr, ur, f, reactions, K, u, tol: float) -> dict:
+    res = np.linalg.norm(Kr @ ur - fr) / max(np.linalg.norm(fr), 1e-300)
+    X = model.points
+    eq = _equilibrium_error(dm, X, f, reactions)
     energy = 0.5 * float(u @ (K @ u))
     checks = {
         "residual": float(res),
