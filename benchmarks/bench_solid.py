@@ -148,22 +148,54 @@ def child(mode: str, path: Path) -> dict:
             from fem.solve import solvers
             from fem.solve.analysis import rigid_body_modes
 
-            B = None
+            B = P = None
+            dm = DofMap.build(np.full(points.shape[0], 3))
             if mode == "amg":
-                B = rigid_body_modes(DofMap.build(np.full(points.shape[0], 3)), points)[free]
-            fac = solvers.factorize(K, mode, near_null=B)
+                B = rigid_body_modes(dm, points)[free]
+            if mode == "pmg":
+                P = _coarse_space(dm, cells, free)
+            fac = solvers.factorize(K, mode, near_null=B, coarse=P)
             out["factorize_s"] = time.perf_counter() - t
             t = time.perf_counter()
             x = fac.solve(f)
             out["solve_s"] = time.perf_counter() - t
             out["cg_iterations"] = fac.info.get("cg_iterations")
-            for key in ("nnz_factor", "factor_blocks", "peak_factor_kib", "precision", "fallback"):
+            keys = ("nnz_factor", "factor_blocks", "peak_factor_kib", "precision", "fallback")
+            for key in (*keys, "coarse_unknowns", "coarse_setup_s", "coarse_factorize_s"):
                 if key in fac.info:
                     out[key] = fac.info[key]
         out["residual"] = float(np.linalg.norm(K @ x - f) / np.linalg.norm(f))
         out["tip_uz_mm"] = _tip_deflection(x, free, points.shape[0], tip)
+        np.save(_solution_file(path, mode), x)  # for the difference from PARDISO's
     out["peak_rss_gib"] = peak_rss_gib()
     return out
+
+
+def _coarse_space(dm, cells, free):
+    """The p-multigrid prolongation for the clamped block (only supports: T selects)."""
+    import types
+
+    import scipy.sparse as sp
+
+    from fem.model import Part
+    from fem.solve.pmg import prolongation
+
+    T = sp.csr_matrix((np.ones(free.size), (free, np.arange(free.size))), (dm.n_dofs, free.size))
+    el = types.SimpleNamespace(T=T, retained=free)
+    return prolongation((Part("beam", "tet10", cells, None),), dm, el)
+
+
+def _solution_file(mesh: Path, mode: str) -> Path:
+    return mesh.with_name(f"{mesh.stem}_x_{mode}.npy")
+
+
+def _difference_from_pardiso(mesh: Path, mode: str) -> float | None:
+    """max |x − x_pardiso| / max |x_pardiso| over the reduced unknowns, when both exist."""
+    a, b = _solution_file(mesh, mode), _solution_file(mesh, "pardiso")
+    if mode == "pardiso" or not (a.exists() and b.exists()):
+        return None
+    x, ref = np.load(a), np.load(b)
+    return float(np.abs(x - ref).max() / np.abs(ref).max())
 
 
 def run_child(mode: str, path: Path) -> dict:
@@ -211,13 +243,15 @@ def main() -> None:
         print(
             f"\n~{target:,.0f} DOFs: mesh {path.name} ({time.perf_counter() - t:.1f} s)", flush=True
         )
-        modes = ["skfem", "pardiso", "mixed", "amg"]
+        modes = ["skfem", "pardiso", "mixed", "pmg", "amg"]
         if target <= 1.5e5:
             modes += ["superlu", "spsolve"]
         if target > 5e5:
             modes.remove("skfem")  # its quadrature-point basis alone needs > 10 GB here
         if args.modes is not None:
             modes = [m for m in args.modes]
+        for m in modes:  # an earlier run's solution must not enter this one's differences
+            _solution_file(path, m).unlink(missing_ok=True)
         rows = {m: run_child(m, path) for m in modes}
         sk = rows.get("skfem", {}).get("assembly_s")
         sp_total = None
@@ -225,9 +259,11 @@ def main() -> None:
             sp_total = rows["spsolve"]["factorize_s"]
         cols = ["back-end", "DOFs", "assemble s", "factor s", "solve s", "asm+solve s"]
         cols += ["peak GiB", "skfem asm/ours", "spsolve/ours", "tip uz mm", "factor GiB", "CG"]
+        cols += ["vs pardiso"]
         print(" | ".join(cols))
         for m, r in rows.items():
             r["target"] = target
+            r["difference_from_pardiso"] = _difference_from_pardiso(path, m)
             results.append(r)
             if "error" in r:
                 print(f"{m} | failed: {r['error']}")
@@ -252,6 +288,7 @@ def main() -> None:
                 _fmt(r.get("tip_uz_mm"), 5),
                 _fmt(r["peak_factor_kib"] / 2**20) if "peak_factor_kib" in r else "",
                 str(r.get("cg_iterations") or "") + (" (fell back)" if "fallback" in r else ""),
+                f"{r['difference_from_pardiso']:.1e}" if r["difference_from_pardiso"] else "",
             ]
             print(" | ".join(cells), flush=True)
     if args.json:

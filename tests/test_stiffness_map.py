@@ -60,7 +60,11 @@ def test_a_map_point_equals_a_single_run_at_that_pose(case):
             t["lateral_N_per_mm"], rel=1e-9
         )
         eig = [row[f"eig_{i}_N_per_mm"] for i in range(1, 7)]
-        assert eig == pytest.approx(t["scaled_eigenvalues_N_per_mm"], rel=1e-9)
+        # the map solves with SuperLU (picked by size), the single run with the case's
+        # PARDISO: two backward-stable solvers on a compliance whose scaled eigenvalues
+        # span 1.4e4, so they agree to cond × their residuals, not to round-off
+        # (measured 3.3e-9 with numpy 2.4.6, scipy 1.17.1, MKL 2026.2)
+        assert eig == pytest.approx(t["scaled_eigenvalues_N_per_mm"], rel=1e-8)
         # the map's axis is the instrument's: the case's tip force acts along it, from the
         # tip towards the RCM (eq. 5: E = −l_ins u)
         u = -np.array([row["x_mm"], row["y_mm"], row["z_mm"]]) / row["l_ins_mm"]

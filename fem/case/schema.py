@@ -354,23 +354,29 @@ class OutputSpec(Strict):
         None,
         doc="with output.tip: the tip's compliance and stiffness matrices from unit loads on "
         "the step's factorisation (6×6 at a 6-DOF tip, 3×3 at a set of solid nodes); default: "
-        "with a direct solver (a few back-substitutions), not with AMG-CG (a CG solve per unit "
-        "load); true or false forces it",
+        "with a direct solver (a few back-substitutions), not with AMG-CG or pmg (a CG solve "
+        "per unit load); true or false forces it",
     )
 
 
 class SolverSpec(Strict):
     """Linear solver choice."""
 
-    method: Literal["auto", "pardiso", "mixed", "amg", "superlu"] = F(
+    method: Literal["auto", "pardiso", "mixed", "pmg", "amg", "superlu"] = F(
         "auto",
-        doc="auto: PARDISO when its factor fits in memory, mixed when half of it does, else "
-        "AMG-CG; pardiso: MKL direct SPD; mixed: a single-precision PARDISO factor "
+        doc="auto: pmg for TET10 models of 50k unknowns and more, else PARDISO when its "
+        "factor fits in memory, mixed when half of it does, else AMG-CG; pmg: CG "
+        "preconditioned by p-multigrid (the TET4 corner mesh factored directly, "
+        "Gauss-Seidel on the TET10 unknowns; falls back to direct by itself); pardiso: "
+        "MKL direct SPD; mixed: a single-precision PARDISO factor "
         "preconditioning CG in double precision (half the memory, the same answer); amg: "
         "smoothed-aggregation AMG + CG; superlu: scipy direct (slow, no MKL needed)",
     )
     rtol: float = F(
-        1e-10, doc="relative residual of AMG-CG (the self-check allows 10·rtol)", gt=0, lt=1e-3
+        1e-10,
+        doc="relative residual of the CG paths, amg and pmg (the self-check allows 10·rtol)",
+        gt=0,
+        lt=1e-3,
     )
 
 

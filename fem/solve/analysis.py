@@ -21,7 +21,7 @@ from fem.dofs import DofMap
 from fem.errors import InputError, OutOfMemory, SolverError
 from fem.model import LoadCase, Model, NodalLoad, SurfaceLoad
 from fem.progress import Timer, null_timer
-from fem.solve import mechanism, solvers
+from fem.solve import mechanism, pmg, solvers
 
 CHUNK_CELLS = 40_000  # cells per assembly chunk: bounds the (chunk, m, m) work arrays
 FLUSH_ENTRIES = 4_000_000  # pending element-matrix entries before they go into K
@@ -312,7 +312,8 @@ def analyse(
     with timer.stage("factorize", f"{Kr.shape[0]:,} unknowns"):
         D = mechanism.energy_weights(K, dm, model.points)  # the pencil's weights, once
         mechanism.check_structure(model, dm, el, Kr, K=K, D=D)
-        method = solvers.choose(Kr, solver)
+        P = _pmg_coarse_space(model, dm, el, Kr, solver)
+        method = solvers.choose(Kr, solver, None if P is None else P.shape[1])
         # auto: a factor that does not fit after all (the estimate is ±30 %) moves on to the
         # path that needs less memory: double → mixed → AMG-CG, said in the log
         order = ["pardiso", "mixed", "amg"]
@@ -320,7 +321,7 @@ def analyse(
         for i, m in enumerate(tries):
             B = el.T.T @ rigid_body_modes(dm, model.points) if m == "amg" else None
             try:
-                fac = solvers.factorize(Kr, m, near_null=B, rtol=rtol)
+                fac = solvers.factorize(Kr, m, near_null=B, rtol=rtol, coarse=P)
                 break
             except OutOfMemory as exc:
                 if i + 1 == len(tries):
@@ -329,8 +330,8 @@ def analyse(
             except SolverError:
                 mechanism.diagnose(model, dm, el, K, Kr)  # raises MechanismError if it finds one
                 raise
-    if unit_loads_optional and fac.method == "amg":
-        unit_loads = None
+    if unit_loads_optional and fac.method in ITERATIVE:
+        unit_loads = None  # a CG solve per column: only when asked for
     E = sp.csr_matrix((dm.n_dofs, 0)) if unit_loads is None else sp.csr_matrix(unit_loads)
     if E.shape[0] != dm.n_dofs:
         raise ValueError(f"unit_loads must have {dm.n_dofs} rows, got {E.shape[0]}")
@@ -357,7 +358,7 @@ def analyse(
     if "fallback" in fac.info:
         timer.warn(fac.info["fallback"])
     # an iterative solve is only as good as its tolerance; a direct one must be ~exact
-    tol = max(1e-6, 10 * rtol) if fac.method == "amg" else 1e-6
+    tol = max(1e-6, 10 * rtol) if fac.method in ITERATIVE else 1e-6
     acc = None if model.gravity is None else model.gravity.acceleration
     with timer.stage("recover"):
         u = el.expand(ur)
@@ -469,6 +470,21 @@ def _unit_checks(model, dm, el, K, Kr, E, Zu, unit_u, tol) -> dict:
     }
 
 
+#: Solvers whose every right-hand side costs a CG solve (the mechanism probes are solved
+#: loosely, optional unit loads are dropped, the self-check allows 10·rtol).
+ITERATIVE = ("amg", "pmg")
+
+
+def _pmg_coarse_space(model: Model, dm: DofMap, el: Elimination, Kr, solver: str):
+    """The p-multigrid prolongation when ``solver`` may use it (``auto`` on a large model,
+    or ``pmg``) and the model has TET10 parts; else None."""
+    if solver not in ("auto", "pmg") or not any(p.kind == "tet10" for p in model.parts):
+        return None
+    if solver == "auto" and Kr.shape[0] < solvers.PMG_MIN_UNKNOWNS:
+        return None
+    return pmg.prolongation(model.parts, dm, el)
+
+
 def _solve_and_probe(model, dm, el, K, Kr, fr, fac, D) -> np.ndarray:
     """Solve the load case and probe for a mechanism with the same factorisation.
 
@@ -479,12 +495,13 @@ def _solve_and_probe(model, dm, el, K, Kr, fr, fac, D) -> np.ndarray:
     point far from its surface does not shrink it.  Two random probes get one step of
     inverse iteration, ``Z = Kr⁻¹ M R``, and the generalized Rayleigh–Ritz value on them
     (an upper bound of λ_min) is compared with ``MECHANISM_RATIO``.  Direct solvers take
-    the probes in the same call as the load case (nearly free); AMG-CG solves them to a
-    loose 1e-3, and a probe that does not converge is itself a sign.
+    the probes in the same call as the load case (nearly free); the CG paths (AMG,
+    p-multigrid) solve them to a loose 1e-3, and a probe that does not converge is itself
+    a sign.
     """
     R = np.random.default_rng(0).standard_normal((Kr.shape[0], 2))
     probes = el.T.T @ (D[:, None] * (el.T @ R))
-    if fac.method == "amg":
+    if fac.method in ITERATIVE:
         try:
             ur = fac.solve(fr)
         except SolverError:

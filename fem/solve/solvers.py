@@ -7,12 +7,18 @@ Back-ends:
 * ``mixed`` — PARDISO in single precision (half the factor memory) as the preconditioner
   of conjugate gradients in double precision, to a relative residual of 1e-12; falls
   back to the double factorisation by itself when CG stalls (ill-conditioned models);
+* ``pmg`` — TET10 models: conjugate gradients preconditioned by the two-level
+  p-multigrid cycle of :mod:`fem.solve.pmg` (the model's own TET4 corner-node mesh,
+  factored by PARDISO, plus Gauss–Seidel sweeps); a third of the memory of the direct
+  factor and, from ~150k unknowns, faster than it; falls back to the direct path by
+  itself when CG does not converge;
 * ``amg`` — pyamg smoothed aggregation with the rigid-body modes as near-null
   space, as a preconditioner for conjugate gradients (a third of the memory);
 * ``superlu`` — scipy's SuperLU, the fallback where MKL is unavailable (≈20× slower).
 
-``auto`` picks PARDISO while the estimated factor fits in memory, the mixed-precision
-path while half of it does, AMG beyond.
+``auto`` picks p-multigrid for large TET10 models (given their coarse space), otherwise
+PARDISO while the estimated factor fits in memory, the mixed-precision path while half
+of it does, AMG beyond.
 """
 
 from __future__ import annotations
@@ -27,7 +33,7 @@ import scipy.sparse.linalg as spla
 
 from fem.errors import OutOfMemory, SolverError
 
-Method = Literal["auto", "pardiso", "mixed", "amg", "superlu"]
+Method = Literal["auto", "pardiso", "mixed", "pmg", "amg", "superlu"]
 
 
 def available_memory() -> int:
@@ -60,14 +66,30 @@ def estimate_factor_bytes(K: sp.csr_matrix) -> int:
 SMALL_SYSTEM = 20_000
 
 
-def choose(K: sp.csr_matrix, method: Method = "auto") -> str:
-    """The back-end that ``method`` resolves to for matrix ``K``."""
+def choose(K: sp.csr_matrix, method: Method = "auto", n_coarse: int | None = None) -> str:
+    """The back-end that ``method`` resolves to for matrix ``K``.
+
+    Args:
+        n_coarse: unknowns of the p-multigrid coarse space (:func:`fem.solve.pmg.prolongation`)
+            when the model has one; ``auto`` takes ``pmg`` when ``K`` has at least
+            ``PMG_MIN_UNKNOWNS`` unknowns and the coarse space is at most ``PMG_MAX_SHARE``
+            of them (a mostly-TET10 model).
+    """
     if method != "auto":
-        if method in ("pardiso", "mixed") and not _have_pardiso():
+        if method in ("pardiso", "mixed", "pmg") and not _have_pardiso():
             raise SolverError(f"solver {method!r} requested but pypardiso/MKL is not installed")
+        if method == "pmg" and n_coarse is None:
+            raise SolverError("solver 'pmg' needs a TET10 model (its coarse space)")
         return method
     if K.shape[0] < SMALL_SYSTEM:
         return "superlu"
+    if (
+        n_coarse is not None
+        and _have_pardiso()
+        and K.shape[0] >= PMG_MIN_UNKNOWNS
+        and n_coarse <= PMG_MAX_SHARE * K.shape[0]
+    ):
+        return "pmg"
     if not _have_pardiso():
         return "superlu" if K.shape[0] < 200_000 else "amg"
     # 0.8 of the free memory: the estimate overstates matrices with dense constraint blocks
@@ -80,6 +102,21 @@ def choose(K: sp.csr_matrix, method: Method = "auto") -> str:
         return "pardiso"
     return "mixed" if need * SINGLE_FACTOR_SHARE < free else "amg"
 
+
+# p-multigrid against the double factorisation, TET10 cantilever (benchmarks/README.md):
+# at 99k unknowns 1.9 s vs 3.2 s set-up + solve, at 306k 5.9 s vs 13.5 s, at 1.06M 26 s
+# vs 125 s; below ~50k PARDISO's factor is a second or less and needs no iterations.
+PMG_MIN_UNKNOWNS = 50_000
+# a pure TET10 mesh has ~1/7 of its unknowns on corners; mixed models keep more coarse
+PMG_MAX_SHARE = 0.35
+PMG_MAXITER = 300  # ~25 on the cantilever at every size; beyond 300: fall back
+# The trial before the first solve: the TET10 cantilever is at ~1e-6 after 15 steps (a
+# reduction of ~0.4 per step at every size); the solid ATHENA-1 (526k unknowns, slender
+# links a few elements thick) is still at 0.7 after 15 and 1e-4 after 200 (92 s), where the
+# direct factor takes 22 s; the trial cost it 8 s.  1e-2 after 15 steps projects to under
+# 75 steps for 1e-10 (the 2-elements-thick bar of tests/test_pmg.py: 2.5e-4, 41 steps).
+PMG_TRIAL_ITERS = 15
+PMG_TRIAL_RESIDUAL = 1e-2
 
 # Single-precision factor memory over double, measured with MKL's own report (iparm 15–16)
 # on a 3-D Laplacian of 27k unknowns: 29.0 / 47.2 MiB (analysis arrays stay integer)
@@ -107,7 +144,8 @@ class Factorization:
     def solve(
         self, b: np.ndarray, rtol: float | None = None, maxiter: int = 2000, refine: bool = True
     ) -> np.ndarray:
-        """Solve for ``b`` ``(n,)`` or ``(n, k)``; ``rtol``/``maxiter`` only affect AMG-CG.
+        """Solve for ``b`` ``(n,)`` or ``(n, k)``; ``rtol`` affects the CG paths (AMG, pmg),
+        ``maxiter`` AMG-CG alone.
 
         ``refine=False`` skips the direct solvers' conditional iterative refinement, so
         that the operator is the same linear map on every call (Lanczos needs that: a step
@@ -116,6 +154,8 @@ class Factorization:
         t = time.perf_counter()
         if self.method == "mixed":
             x = self._mixed(b)
+        elif self.method == "pmg":
+            x = self._pmg(b, self.info["rtol"] if rtol is None else rtol)
         elif self.method in ("pardiso", "superlu"):
             x = self._direct(b)
             # Iterative refinement (at most 3 steps) while the residual is above 1e-12, for
@@ -144,6 +184,56 @@ class Factorization:
     def _direct(self, b: np.ndarray) -> np.ndarray:
         return self._impl.solve(b)
 
+    def _pmg(self, b: np.ndarray, rtol: float) -> np.ndarray:
+        """CG preconditioned by the two-level cycle.
+
+        Before the first solve, a trial of ``PMG_TRIAL_ITERS`` steps on one right-hand side
+        checks the convergence rate; when the residual has not dropped below
+        ``PMG_TRIAL_RESIDUAL``, or CG does not converge in ``PMG_MAXITER`` steps, the direct
+        path (``auto`` without p-multigrid) solves instead, logged in ``info["fallback"]``.
+        """
+        x0 = None
+        if "pmg_trial_residual" not in self.info:
+            B = b[:, None] if b.ndim == 1 else b
+            j = int(np.argmax(np.linalg.norm(B, axis=0)))
+            x, trial_iters, _ = pcg(self.K, B[:, j], self._impl, rtol, PMG_TRIAL_ITERS)
+            nb = max(float(np.linalg.norm(B[:, j])), 1e-300)
+            rel = float(np.linalg.norm(B[:, j] - self.K @ x)) / nb
+            self.info["pmg_trial_residual"] = rel
+            if rel > PMG_TRIAL_RESIDUAL:
+                return self._pmg_fallback(
+                    b,
+                    f"p-multigrid: relative residual {rel:.1e} after {PMG_TRIAL_ITERS} CG "
+                    f"iterations (projects to more than 75 to converge); the TET4 coarse "
+                    "space represents this model poorly (slender parts only a few elements "
+                    "thick, where linear tetrahedra lock in bending?)",
+                )
+            x0 = self._impl(B)  # the block's start; the trial's column goes on from where it is
+            x0[:, j] = x
+        x, iters, ok = pcg(self.K, b, self._impl, rtol, PMG_MAXITER, x0=x0)
+        if x0 is not None:
+            iters += trial_iters
+        self.info.setdefault("cg_iterations", []).append(iters)
+        if ok:
+            return x
+        return self._pmg_fallback(
+            b,
+            f"p-multigrid: CG did not converge in {iters} iterations (a model the TET4 "
+            "coarse space does not represent well)",
+        )
+
+    def _pmg_fallback(self, b: np.ndarray, why: str) -> np.ndarray:
+        self._impl.free()
+        m = choose(self.K, "auto")
+        m = "pardiso" if m == "superlu" else m
+        self.info["fallback"] = f"{why}; solved with {m} instead"
+        t = time.perf_counter()
+        f = factorize(self.K, m, rtol=self.info["rtol"])
+        self.method, self._impl, self._upper = f.method, f._impl, f._upper
+        self.info["factorize_s"] = self.info.get("factorize_s", 0.0) + time.perf_counter() - t
+        self.info.update({k: v for k, v in f.info.items() if k != "factorize_s"})
+        return self.solve(b)
+
     def _mixed(self, b: np.ndarray) -> np.ndarray:
         """CG in double precision preconditioned by the single-precision factor; on a
         stall, the double factorisation (logged in ``info["fallback"]``) solves instead."""
@@ -169,15 +259,18 @@ def factorize(
     method: Method = "auto",
     near_null: np.ndarray | None = None,
     rtol: float = 1e-10,
+    coarse: sp.csr_matrix | None = None,
 ) -> Factorization:
-    """Factorise (or set up AMG for) the SPD matrix ``K`` ``(n, n)``.
+    """Factorise (or set up AMG / p-multigrid for) the SPD matrix ``K`` ``(n, n)``.
 
     Args:
         near_null: ``(n, 6)`` rigid-body modes for AMG (ignored by direct solvers).
         rtol: relative residual for the iterative path.
+        coarse: ``(n, n_coarse)`` p-multigrid prolongation (:func:`fem.solve.pmg.prolongation`);
+            lets ``auto`` choose ``pmg``.
     """
     K = sp.csr_matrix(K)
-    m = choose(K, method)
+    m = choose(K, method, None if coarse is None else coarse.shape[1])
     t = time.perf_counter()
     f = Factorization(m, K, {"rtol": rtol})
     if m in ("pardiso", "mixed"):
@@ -197,6 +290,22 @@ def factorize(
             f.method = "pardiso"
         f._upper = upper
         f.info.update(f._impl.info)
+    elif m == "pmg":
+        from fem.solve.pmg import TwoLevel
+
+        try:
+            f._impl = TwoLevel(K, coarse)
+        except OutOfMemory as exc:
+            raise OutOfMemory(
+                f"p-multigrid: the coarse factorisation ran out of memory ({exc})"
+            ) from exc
+        except SolverError as exc:  # a singular coarse matrix: a mechanism, diagnosed
+            raise SolverError(f"p-multigrid coarse factorisation failed: {exc}") from exc
+        f.info.update(
+            coarse_unknowns=f._impl.n_coarse,
+            coarse_setup_s=round(f._impl.setup_s, 3),
+            coarse_factorize_s=round(f._impl.coarse_factor_s, 3),
+        )
     elif m == "superlu":
         try:
             f._impl = spla.splu(
@@ -215,7 +324,7 @@ def factorize(
             K, B=B, symmetry="hermitian", strength="symmetric", max_coarse=500
         )
     else:
-        raise SolverError(f"unknown solver {m!r}: use auto, pardiso, mixed, amg or superlu")
+        raise SolverError(f"unknown solver {m!r}: use auto, pardiso, mixed, pmg, amg or superlu")
     f.info["factorize_s"] = time.perf_counter() - t
     return f
 
@@ -260,17 +369,17 @@ def _pardiso_factor(upper: sp.csr_matrix, single: bool):
 
 
 def pcg(
-    K: sp.spmatrix, b: np.ndarray, M, rtol: float, maxiter: int
+    K: sp.spmatrix, b: np.ndarray, M, rtol: float, maxiter: int, x0: np.ndarray | None = None
 ) -> tuple[np.ndarray, int, bool]:
     """Preconditioned conjugate gradients on every column of ``b`` ``(n,)`` / ``(n, k)`` at
-    once (one ``M`` call with k right-hand sides per step), from ``x0 = M(b)``.
+    once (one ``M`` call with k right-hand sides per step), from ``x0`` (default ``M(b)``).
 
     Columns that have converged (‖b − K x‖ ≤ rtol ‖b‖) stop moving.  Returns (x,
     iterations, all converged).
     """
     B = b[:, None] if b.ndim == 1 else b
     nb = np.maximum(np.linalg.norm(B, axis=0), 1e-300)
-    X = M(B).reshape(B.shape)
+    X = (M(B) if x0 is None else np.array(x0, dtype=float)).reshape(B.shape)
     R = B - K @ X
     active = np.linalg.norm(R, axis=0) > rtol * nb
     it = 0

@@ -1,0 +1,168 @@
+"""p-multigrid preconditioned CG (fem/solve/pmg.py) against the direct factorisation.
+
+References that do not come from the code under test:
+
+- the coarse space: a linear displacement field u = a + B X is reproduced exactly by the
+  TET10 shape functions, so interpolating its corner values must give its mid-edge values
+  (round-off); the coarse unknowns are counted from the mesh's own edges;
+- the answers: PARDISO's double factorisation on the same reduced system (backward error
+  of a few ε), to 1e-8 relative, the issue's bound for any non-direct path (CG stops at a
+  relative residual of 1e-10; cond ≈ 1e6 for these blocks, so 1e-8 has a margin).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from helpers import box_tet4, material, to_tet10
+
+from fem.constraints.elimination import eliminate
+from fem.model import (
+    Connector,
+    DistributingCoupling,
+    KinematicCoupling,
+    Model,
+    NodalLoad,
+    Part,
+    Support,
+)
+from fem.solve import pmg, solvers
+from fem.solve.analysis import analyse, build_dofmap
+
+MAT = material()
+L = 20.0
+
+
+def bar() -> tuple[np.ndarray, np.ndarray]:
+    """A 20 × 2 × 2 mm TET10 bar, 10 × 2 × 2 cells (x from 0 to 20)."""
+    return to_tet10(*box_tet4((10, 2, 2), (L, 2.0, 2.0), distort=0.2, seed=3))
+
+
+def constrained_bar() -> Model:
+    """Root clamped; the tip face kinematically coupled to RP 'tip' 5 mm beyond it, which
+    a hinge with springs on every component (a stiff joint, no mechanism) joins to RP 'b'
+    loaded by a force and a moment; the top face distributed onto RP 'top', loaded too."""
+    pts, cells = bar()
+    x = pts[:, 0]
+    root = np.nonzero(x < 1e-9)[0]
+    tipf = np.nonzero(x > L - 1e-9)[0]
+    top = np.nonzero(pts[:, 2] > 2.0 - 1e-9)[0]
+    top = top[(pts[top, 0] > 5.0) & (pts[top, 0] < 15.0)]
+    rps = np.array([[L + 5.0, 1.0, 1.0], [L + 5.0, 1.0, 1.0], [10.0, 1.0, 4.0]])
+    n = pts.shape[0]
+    springs = {"ux": 1e5, "uy": 1e5, "uz": 1e5, "rx": 2e4, "ry": 1e6, "rz": 1e6}
+    return Model(
+        np.vstack([pts, rps]),
+        (Part("bar", "tet10", cells, MAT),),
+        reference_points={"tip": n, "b": n + 1, "top": n + 2},
+        supports=(Support("root", root, (0, 1, 2), (0.0, 0.0, 0.0)),),
+        kinematic_couplings=(KinematicCoupling("tipK", n, tipf),),
+        distributing_couplings=(DistributingCoupling("topD", n + 2, top, np.ones(top.size)),),
+        connectors=(Connector("J", "hinge", n, n + 1, np.array([1.0, 0, 0]), None, springs),),
+        loads=(
+            NodalLoad("P", np.array([n + 1]), np.array([3.0, -20.0, 10.0, 50.0, 0.0, 0.0])),
+            NodalLoad("Q", np.array([n + 2]), np.array([0.0, 0.0, -15.0, 0.0, 0.0, 0.0])),
+        ),
+    )
+
+
+def test_coarse_space_reproduces_linear_fields_exactly():
+    pts, cells = bar()
+    model = Model(pts, (Part("bar", "tet10", cells, MAT),))
+    dm = build_dofmap(model)
+    el = eliminate(model, dm)  # nothing constrained: reduced = all DOFs
+    P = pmg.prolongation(model.parts, dm, el)
+    corners = np.unique(cells[:, :4])
+    assert P.shape == (3 * pts.shape[0], 3 * corners.size)
+    rng = np.random.default_rng(1)
+    a, B = rng.standard_normal(3), rng.standard_normal((3, 3))
+    u = (a + pts @ B.T).ravel()  # node-major ux uy uz
+    coarse = np.zeros(pts.shape[0], bool)
+    coarse[corners] = True
+    uc = u.reshape(-1, 3)[coarse].ravel()  # coarse columns follow the reduced order
+    assert np.abs(P @ uc - u).max() < 1e-12 * np.abs(u).max()
+
+
+def test_midside_next_to_a_coupled_node_stays_coarse():
+    """An edge from a kinematically coupled corner (a dependent DOF) to a free corner keeps
+    its mid-edge node as a coarse unknown; counted here from the mesh's edges."""
+    model = constrained_bar()
+    dm = build_dofmap(model)
+    el = eliminate(model, dm)
+    P = pmg.prolongation(model.parts, dm, el)
+    cells = model.parts[0].cells
+    coupled = np.zeros(model.points.shape[0], bool)
+    coupled[model.kinematic_couplings[0].nodes] = True
+    rows = np.column_stack(
+        [cells[:, 4:].ravel(), cells[:, pmg.EDGES[:, 0]].ravel(), cells[:, pmg.EDGES[:, 1]].ravel()]
+    )
+    mid, a, b = rows[np.unique(rows[:, 0], return_index=True)[1]].T  # each mid-edge node once
+    kept = ~coupled[mid] & (coupled[a] | coupled[b])  # retained mid-edge, a dependent end
+    fixed = np.zeros_like(coupled)
+    fixed[model.supports[0].nodes] = True
+    # interpolated: mid-edge nodes that are unknowns (neither coupled nor clamped) with no
+    # coupled end and at least one free end; one clamped end is fine (zero in the correction)
+    interpolated = ~coupled[mid] & ~fixed[mid] & ~coupled[a] & ~coupled[b] & ~(fixed[a] & fixed[b])
+    assert P.shape[1] == el.T.shape[1] - 3 * interpolated.sum()
+    rows = np.diff(P.indptr)
+    assert np.count_nonzero(rows == 0) == 0  # every unknown reaches the coarse space
+    assert kept.any()
+
+
+@pytest.mark.parametrize("which", ["clamped", "constrained"])
+def test_pmg_matches_the_direct_solution(which):
+    if which == "clamped":
+        pts, cells = bar()
+        root = np.nonzero(pts[:, 0] < 1e-9)[0]
+        tip = np.nonzero(pts[:, 0] > L - 1e-9)[0]
+        model = Model(
+            pts,
+            (Part("bar", "tet10", cells, MAT),),
+            supports=(Support("root", root, (0, 1, 2), (0.0, 0.0, 0.0)),),
+            loads=(NodalLoad("P", tip, np.array([0, 0, -100.0, 0, 0, 0])),),
+        )
+    else:
+        model = constrained_bar()
+    ref = analyse(model, solver="pardiso")
+    sol = analyse(model, solver="pmg")
+    assert sol.solver["method"] == "pmg" and "fallback" not in sol.solver
+    scale = np.abs(ref.displacement).max()
+    assert np.abs(sol.displacement - ref.displacement).max() < 1e-8 * scale
+    # mesh-independent convergence is the point: a few tens of steps, not hundreds
+    assert max(sol.solver["cg_iterations"]) < 60
+    assert sol.checks["residual"] < 1e-8
+
+
+@pytest.mark.parametrize(
+    "setting, why",
+    [
+        (("PMG_MAXITER", 2), "did not converge in 17 iterations"),  # 15 in the trial
+        (("PMG_TRIAL_RESIDUAL", 1e-30), "after 15 CG iterations"),  # the trial's verdict
+    ],
+)
+def test_pmg_falls_back_to_direct_when_cg_converges_slowly(monkeypatch, setting, why):
+    model = constrained_bar()
+    ref = analyse(model, solver="pardiso").displacement
+    monkeypatch.setattr(solvers, *setting)
+    sol = analyse(model, solver="pmg")
+    assert sol.solver["method"] == "pardiso"
+    assert why in sol.solver["fallback"] and "solved with pardiso" in sol.solver["fallback"]
+    assert np.abs(sol.displacement - ref).max() < 1e-10 * np.abs(ref).max()
+
+
+def test_auto_takes_pmg_for_a_large_tet10_model_only(monkeypatch):
+    monkeypatch.setattr(solvers, "SMALL_SYSTEM", 10)
+    model = constrained_bar()
+    monkeypatch.setattr(solvers, "PMG_MIN_UNKNOWNS", 10**9)
+    assert analyse(model, solver="auto").solver["method"] == "pardiso"
+    monkeypatch.setattr(solvers, "PMG_MIN_UNKNOWNS", 10)
+    assert analyse(model, solver="auto").solver["method"] == "pmg"
+    pts, cells = box_tet4((10, 2, 2), (L, 2.0, 2.0))  # TET4: no coarse space
+    root = np.nonzero(pts[:, 0] < 1e-9)[0]
+    tet4 = Model(
+        pts,
+        (Part("bar", "tet4", cells, MAT),),
+        supports=(Support("root", root, (0, 1, 2), (0.0, 0.0, 0.0)),),
+        loads=(NodalLoad("P", np.array([pts.shape[0] - 1]), np.array([0, 0, -1.0, 0, 0, 0])),),
+    )
+    assert analyse(tet4, solver="auto").solver["method"] == "pardiso"
