@@ -258,8 +258,9 @@ def run_case(
             written = sorted(p.name for p in tmp.iterdir())
             stats = {**stats, "output_dir": str(out), "files_written": written, "summary": []}
             return stats, None, model
-        if case.step.type == "frequency":
-            d = _frequency_step(case, model, tmp, name, notes, timer, images, camera)
+        if case.step.type in ("frequency", "buckling"):
+            step = _frequency_step if case.step.type == "frequency" else _buckling_step
+            d = step(case, model, tmp, name, notes, timer, images, camera)
             written = sorted(p.name for p in tmp.iterdir())
             return (
                 {**d, "output_dir": str(out), "files_written": written, "summary": []},
@@ -366,6 +367,41 @@ def _frequency_step(case, model, tmp: Path, name: str, notes, timer, images, cam
     return res
 
 
+def _buckling_step(case, model, tmp: Path, name: str, notes, timer, images, camera) -> dict:
+    """A buckling step (``step: {type: buckling, modes: N}``): the preload, the load
+    factors and modes, then ``results.json``, ``model.vtu``, ``buckling_modes.png``,
+    ``parts.png`` and the report into ``tmp``; returns the results mapping."""
+    from fem.output.buckling import (
+        buckling_results,
+        render_buckling_modes,
+        write_buckling_reports,
+        write_buckling_vtu,
+    )
+    from fem.output.images import render_parts
+    from fem.solve.buckling import buckling
+
+    if model.load_cases:
+        notes = [*notes, "buckling step: the load cases are not used (the step's loads are)"]
+        timer.warn(notes[-1])
+    bs = buckling(model, case.step.modes, solver=case.solver.method, timer=timer)
+    if bs.factors.size == 0:
+        notes = [*notes, "buckling: no positive load factor (the loads stiffen every mode)"]
+        timer.warn(notes[-1])
+    with timer.stage("write vtu"):
+        write_buckling_vtu(tmp / "model.vtu", bs)
+    pictures = []
+    if images and case.output.images:
+        with timer.stage("images", "buckling modes"):
+            pic = render_buckling_modes(bs, tmp, name)
+            pictures = [pic] if pic is not None else []
+            pictures.append(render_parts(model, tmp, name, camera, "buckling step"))
+    res = buckling_results(name, bs, notes)
+    res["timings_s"] = dict(timer.timings)
+    jsonio.write(tmp / "results.json", res)
+    write_buckling_reports(tmp, res, pictures, case.description)
+    return res
+
+
 def located(exc: InputError, case: Path, out: Path | None = None) -> str:
     """The message of ``exc``, naming the case file when it names no file of the run (a
     mechanism or a constraint conflict names parts and joints, a bad --set its text), at
@@ -433,6 +469,10 @@ def main(argv: list[str] | None = None) -> int:
         from fem.output.modal import modal_summary
 
         print(modal_summary(res))
+    elif res.get("step") == "buckling":
+        from fem.output.buckling import buckling_summary
+
+        print(buckling_summary(res))
     else:
         print(check_table(res) if args.check else summary_table(res))
     files = ", ".join(res["files_written"])

@@ -16,13 +16,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import box_tet4, material, to_tet10
 
 from fem.case.build import build_model
 from fem.case.schema import parse
+from fem.elements import solid
 from fem.elements.sections import circle
 from fem.mesh.topology import MeshData
+from fem.model import Model, Part
 from fem.output.results import build_results
-from fem.solve.analysis import analyse
+from fem.solve.analysis import analyse, build_dofmap
+from fem.solve.energy import energy_by_part
 from materials import get_material
 
 L, D, F, KR, N_HALF = 400.0, 20.0, 50.0, 2.0e7, 8
@@ -130,3 +134,20 @@ def test_budget_closes_on_a_node_set_tip(tmp_path):
     assert b["tip_displacement_along_load_mm"] == pytest.approx(
         -res["tip_displacement_mm"][2], rel=1e-12
     )
+
+
+@pytest.mark.parametrize("kind", ["tet4", "tet10"])
+def test_solid_part_energy_equals_the_element_matrices_quadratic_form(kind):
+    """Solid parts' energy comes from ½ Σ_q dV ε:σ (no element matrices); the reference is
+    ½ Σ_e u_eᵀ K_e u_e with the element stiffness matrices, on a random displacement."""
+    pts, cells = box_tet4((3, 2, 2), (3.0, 2.0, 2.0), distort=0.2)
+    if kind == "tet10":
+        pts, cells = to_tet10(pts, cells)
+    mat = material()
+    model = Model(pts, (Part("block", kind, cells, mat),))
+    dm = build_dofmap(model)
+    u = np.random.default_rng(4).standard_normal(dm.n_dofs)
+    ke = solid.stiffness(solid.geometry(kind, pts[cells]), mat.E, mat.nu)
+    ue = u[dm.element_dofs(cells, 3)]
+    ref = 0.5 * np.einsum("ei,eij,ej->", ue, ke, ue)
+    assert energy_by_part(model, dm, u)["block"] == pytest.approx(ref, rel=1e-12)

@@ -117,7 +117,7 @@ def test_modes_on_a_static_step_is_a_schema_error(tmp_path, capsys):
     case = write_case(tmp_path, "step: {modes: 4}\n")
     assert main([str(case), "--out", str(tmp_path / "out"), "--quiet"]) == 2
     err = capsys.readouterr().err
-    assert "modes applies to a frequency step" in err and "bar.yaml:" in err
+    assert "modes applies to a frequency or buckling step" in err and "bar.yaml:" in err
 
 
 def test_loads_in_a_frequency_step_are_named_unused(tmp_path):

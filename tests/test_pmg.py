@@ -166,3 +166,70 @@ def test_auto_takes_pmg_for_a_large_tet10_model_only(monkeypatch):
         loads=(NodalLoad("P", np.array([pts.shape[0] - 1]), np.array([0, 0, -1.0, 0, 0, 0])),),
     )
     assert analyse(tet4, solver="auto").solver["method"] == "pardiso"
+
+
+@pytest.mark.parametrize("what", ["free hinge", "floating part", "soft mount"])
+def test_pmg_names_a_mechanism_as_the_direct_solver_does(what, monkeypatch):
+    """A joint left free in rx; a second bar touching nothing; that bar held by a 1e-3
+    N/mm spring mount (λ_min ≈ 1.3e-14 of the pencil, below MECHANISM_RATIO): each is found
+    as the direct path finds it, with the same message — the free hinge by the
+    structural check, the floating bar by the coarse factorisation's zero pivot, the
+    soft mount by the probe, which on this path runs in the coarse space (rigid motions
+    live there) with no CG solve."""
+    from fem.errors import MechanismError
+
+    base = constrained_bar()
+    j = base.connectors[0]
+    springs = dict(j.stiffness)
+    points, parts = base.points, base.parts
+    if what == "free hinge":
+        del springs["rx"]
+    else:
+        pts, cells = bar()
+        pts = pts + np.array([0.0, 10.0, 0.0])  # beside the first, not touching it
+        n0 = points.shape[0]
+        points = np.vstack([points, pts])
+        parts = (*parts, Part("loose", "tet10", cells + n0, MAT))
+    rps, supports, kcs = dict(base.reference_points), base.supports, base.kinematic_couplings
+    connectors = (Connector(j.name, j.type, j.a, j.b, j.axis, None, springs),)
+    if what == "soft mount":
+        g, ground = points.shape[0], points.shape[0] + 1
+        points = np.vstack([points, [[-5.0, 11.0, 1.0], [-5.0, 11.0, 1.0]]])
+        rps |= {"mount": g, "ground": ground}
+        end = n0 + np.nonzero(pts[:, 0] < 1e-9)[0]
+        kcs = (*kcs, KinematicCoupling("mountK", g, end))
+        supports = (
+            *supports,
+            Support("ground", np.array([ground]), (0, 1, 2, 3, 4, 5), (0.0,) * 6),
+        )
+        soft = dict.fromkeys(("ux", "uy", "uz", "rx", "ry", "rz"), 1e-3)
+        connectors = (
+            *connectors,
+            Connector("M", "lock", ground, g, np.array([1.0, 0, 0]), None, soft),
+        )
+    model = Model(
+        points,
+        parts,
+        reference_points=rps,
+        supports=supports,
+        kinematic_couplings=kcs,
+        distributing_couplings=base.distributing_couplings,
+        connectors=connectors,
+        loads=base.loads,
+    )
+    from fem.solve import analysis
+
+    probed = []
+    real = analysis._lambda_min
+    monkeypatch.setattr(analysis, "_lambda_min", lambda *a: probed.append(real(*a)) or probed[-1])
+    messages = []
+    for solver in ("pardiso", "pmg"):
+        with pytest.raises(MechanismError) as exc:
+            analyse(model, solver=solver)
+        messages.append(str(exc.value))
+    assert ("rx" if what == "free hinge" else "'loose'") in messages[1]
+    if what == "soft mount":
+        assert "'M'" in messages[1]  # through the mount
+        # the coarse-space probe estimates λ_min as the direct probe does (measured 0.4 %)
+        assert len(probed) == 2 and probed[1] == pytest.approx(probed[0], rel=0.05)
+    assert messages[0] == messages[1]

@@ -246,19 +246,31 @@ class PointMassSpec(Strict):
 
 
 class StepSpec(Strict):
-    """The analysis step: linear static (the default) or natural frequencies."""
+    """The analysis step: linear static (the default), natural frequencies or linear
+    buckling."""
 
-    type: Literal["static", "frequency"] = F(
+    type: Literal["static", "frequency", "buckling"] = F(
         "static",
         doc="static: the loads' linear response; frequency: natural frequencies and mode "
-        "shapes of the supported model (loads are not used; Abaqus *FREQUENCY)",
+        "shapes of the supported model (loads are not used; Abaqus *FREQUENCY); buckling: "
+        "load factors and modes of linear buckling about the static state of the loads "
+        "(Abaqus *BUCKLE; solids and beams)",
     )
-    modes: int = F(10, doc="frequency step: how many of the lowest modes", ge=1, le=500)
+    modes: int = F(
+        10,
+        doc="frequency or buckling step: how many of the lowest modes (default 10; buckling 5)",
+        ge=1,
+        le=500,
+    )
 
     @model_validator(mode="after")
     def _modes(self):
         if self.type == "static" and "modes" in self.model_fields_set:
-            raise ValueError("modes applies to a frequency step (type: frequency)")
+            raise ValueError(
+                "modes applies to a frequency or buckling step (type: frequency or buckling)"
+            )
+        if self.type == "buckling" and "modes" not in self.model_fields_set:
+            self.modes = 5
         return self
 
 

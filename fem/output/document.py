@@ -191,3 +191,17 @@ def to_html(title: str, blocks: Sequence[Block], folder: Path) -> str:
         f"<title>{html.escape(title)}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n"
         f"<h1>{html.escape(title)}</h1>\n{body}\n</body>\n</html>\n"
     )
+
+
+def write_step_report(
+    folder: Path, title: str, blocks: Sequence[Block], pictures: Sequence, warnings: Sequence[str]
+) -> list[Path]:
+    """``report.md`` and ``report.html`` in ``folder``: ``blocks``, then each picture
+    (``.path``, ``.caption``) and the warnings; returns the two paths."""
+    out = [*blocks, *(Image(p.path.name, p.caption) for p in pictures)]
+    if warnings:
+        out += [Heading("Warnings"), Bullets(tuple(warnings))]
+    md, page = Path(folder) / "report.md", Path(folder) / "report.html"
+    md.write_text(to_markdown(title, out))
+    page.write_text(to_html(title, out, Path(folder)))
+    return [md, page]

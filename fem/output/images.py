@@ -237,6 +237,8 @@ def render_results(
     grid.point_data["displacement [mm]"] = umag
     peak, where, part = peak_of(grid, part_names)
     solid, other = _split(grid)
+    if solid.n_cells:  # the outer surface once for both pictures, not once per render
+        solid = solid.extract_surface(nonlinear_subdivision=1, algorithm="dataset_surface")
     undeformed = grid.copy()
     undeformed.points = ref_points
     edges = undeformed.extract_surface(

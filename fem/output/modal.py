@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from fem.output.document import Bullets, Heading, Image, Paragraph, Table, to_html, to_markdown
+from fem.output.document import Bullets, Heading, Paragraph, Table, write_step_report
 
 DIRECTION_NAMES = ("x", "y", "z", "rx", "ry", "rz")
 
@@ -95,23 +95,40 @@ def render_modes(ms: Any, out: Path, title: str, n_shown: int = 4):
 
     Returns a :class:`fem.output.images.Picture`, or None when there is nothing to draw.
     """
-    from fem.output.images import Picture, _model_grid, _pyvista
-
-    pv = _pyvista()
     elastic = [i for i in range(len(ms.frequencies_hz)) if not ms.zero_modes[i]][:n_shown]
     if not elastic:
         return None
-    model = ms.model
+    labels = [f"mode {i + 1}: {ms.frequencies_hz[i]:.4g} Hz" for i in elastic]
+    path = render_mode_shapes(
+        ms.model, [ms.modes[i] for i in elastic], labels, Path(out) / "modes.png"
+    )
+    shown = ", ".join(str(i + 1) for i in elastic)
+    from fem.output.images import Picture
+
+    caption = (
+        f"{title}: mode shapes {shown} (lowest elastic modes), deformed to 8 % of the model "
+        "size over the undeformed edges, coloured by |u| relative to the mode's largest"
+    )
+    return Picture(path, caption)
+
+
+def render_mode_shapes(model: Any, shapes: list, labels: list[str], path: Path) -> Path:
+    """Draw each of ``shapes`` (``(n_nodes, 6)`` per node, NaN allowed) deformed to 8 % of
+    the model size over the undeformed edges, coloured by |u|, titled by ``labels``,
+    two per row, into ``path`` (PNG)."""
+    from fem.output.images import _model_grid, _pyvista
+
+    pv = _pyvista()
     X = np.asarray(model.points)
     used = np.unique(np.concatenate([p.cells.ravel() for p in model.parts]))
     size = float(np.linalg.norm(X[used].max(axis=0) - X[used].min(axis=0)))
-    cols = min(2, len(elastic))
-    rows = math.ceil(len(elastic) / cols)
+    cols = min(2, len(shapes))
+    rows = math.ceil(len(shapes) / cols)
     pl = pv.Plotter(off_screen=True, shape=(rows, cols), window_size=(700 * cols, 520 * rows))
     pl.set_background("white")
-    for k, i in enumerate(elastic):
+    for k, (shape, label) in enumerate(zip(shapes, labels, strict=True)):
         pl.subplot(k // cols, k % cols)
-        u = np.nan_to_num(np.asarray(ms.modes[i])[:, :3])
+        u = np.nan_to_num(np.asarray(shape)[:, :3])
         umax = float(np.linalg.norm(u[used], axis=1).max())
         scale = 0.08 * size / umax if umax > 0 else 1.0
         grid = _model_grid(model)
@@ -127,18 +144,12 @@ def render_modes(ms: Any, out: Path, title: str, n_shown: int = 4):
             line_width=4,
             render_lines_as_tubes=True,
         )
-        pl.add_text(f"mode {i + 1}: {ms.frequencies_hz[i]:.4g} Hz", font_size=12, color="black")
+        pl.add_text(label, font_size=12, color="black")
         pl.view_isometric()
-        pl.camera.zoom(1.2)
-    path = Path(out) / "modes.png"
+        pl.camera.zoom(1.0)  # a tall slender column fills the frame without clipping
     pl.screenshot(str(path))
     pl.close()
-    shown = ", ".join(str(i + 1) for i in elastic)
-    caption = (
-        f"{title}: mode shapes {shown} (lowest elastic modes), deformed to 8 % of the model "
-        "size over the undeformed edges, coloured by |u| relative to the mode's largest"
-    )
-    return Picture(path, caption)
+    return path
 
 
 def write_modal_reports(
@@ -190,16 +201,9 @@ def write_modal_reports(
         blocks.append(Bullets(tuple(f"mode {i + 1}: {d}" for i, d in enumerate(zero))))
         if res["mechanism"]:
             blocks.append(Paragraph(res["mechanism"]))
-    for p in pictures:
-        blocks.append(Image(p.path.name, p.caption))
-    if res["warnings"]:
-        blocks.append(Heading("Warnings"))
-        blocks.append(Bullets(tuple(res["warnings"])))
-    title = f"{res['case']}: natural frequencies"
-    md, page = Path(folder) / "report.md", Path(folder) / "report.html"
-    md.write_text(to_markdown(title, blocks))
-    page.write_text(to_html(title, blocks, Path(folder)))
-    return [md, page]
+    return write_step_report(
+        folder, f"{res['case']}: natural frequencies", blocks, pictures, res["warnings"]
+    )
 
 
 def modal_summary(res: dict) -> str:

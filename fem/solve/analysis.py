@@ -495,9 +495,10 @@ def _solve_and_probe(model, dm, el, K, Kr, fr, fac, D) -> np.ndarray:
     point far from its surface does not shrink it.  Two random probes get one step of
     inverse iteration, ``Z = Kr⁻¹ M R``, and the generalized Rayleigh–Ritz value on them
     (an upper bound of λ_min) is compared with ``MECHANISM_RATIO``.  Direct solvers take
-    the probes in the same call as the load case (nearly free); the CG paths (AMG,
-    p-multigrid) solve them to a loose 1e-3, and a probe that does not converge is itself
-    a sign.
+    the probes in the same call as the load case (nearly free); AMG-CG solves them to a
+    loose 1e-3, and a probe that does not converge is itself a sign; p-multigrid takes
+    its inverse-iteration step in the coarse space, on the coarse factorisation
+    (:meth:`fem.solve.pmg.TwoLevel.coarse_inverse_step`: no CG solve).
     """
     R = np.random.default_rng(0).standard_normal((Kr.shape[0], 2))
     probes = el.T.T @ (D[:, None] * (el.T @ R))
@@ -508,7 +509,11 @@ def _solve_and_probe(model, dm, el, K, Kr, fr, fac, D) -> np.ndarray:
             mechanism.diagnose(model, dm, el, K, Kr, D)
             raise
         try:
-            Z = fac.solve(probes, rtol=1e-3, maxiter=300)
+            if fac.method == "pmg":  # (still pmg: it may have fallen back to direct)
+                Rc = np.random.default_rng(0).standard_normal((fac._impl.n_coarse, 2))
+                Z = fac._impl.coarse_inverse_step(lambda Y: el.T.T @ (D[:, None] * (el.T @ Y)), Rc)
+            else:
+                Z = fac.solve(probes, rtol=1e-3, maxiter=300)
         except SolverError:
             mechanism.diagnose(model, dm, el, K, Kr, D)
             return ur  # slow probe convergence, but no mechanism found

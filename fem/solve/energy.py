@@ -14,6 +14,7 @@ import numpy as np
 from fem import elements
 from fem.constraints import connectors as conn
 from fem.dofs import DofMap
+from fem.elements import solid
 from fem.model import Model
 
 CHUNK_CELLS = 40_000  # the same bound on element work arrays as the assembly
@@ -27,9 +28,17 @@ def energy_by_part(model: Model, dm: DofMap, u: np.ndarray) -> dict[str, float]:
         total = 0.0
         for s in range(0, part.cells.shape[0], CHUNK_CELLS):
             cells = part.cells[s : s + CHUNK_CELLS]
-            ke = elements.stiffness(part, model.points[cells])  # (e, m, m)
             ue = u[dm.element_dofs(cells, nc)]  # (e, m)
-            total += 0.5 * float(np.einsum("ei,eij,ej->", ue, ke, ue))
+            if elements.family(part.kind).is_solid:
+                # ½ Σ_q dV ε:σ on the stiffness rule: u_eᵀ K_e u_e without forming K_e
+                # (a third of the time at 300k DOFs)
+                geo = solid.geometry(part.kind, model.points[cells], where=f"part {part.name!r}")
+                eps = solid.strain(geo, ue.reshape(ue.shape[0], -1, nc)[..., :3])
+                sig = solid.stress(eps, part.material.E, part.material.nu)
+                total += 0.5 * float(np.einsum("eqij,eqij,eq->", eps, sig, geo.dV))
+            else:
+                ke = elements.stiffness(part, model.points[cells])  # (e, m, m)
+                total += 0.5 * float(np.einsum("ei,eij,ej->", ue, ke, ue))
         out[part.name] = total
     return out
 

@@ -149,5 +149,19 @@ class TwoLevel:
             gauss_seidel(self.K, X[:, j], B[:, j], iterations=self.sweeps, sweep="backward")
         return X[:, 0] if R.ndim == 1 else X
 
+    def coarse_inverse_step(self, weigh, Rc: np.ndarray) -> np.ndarray:
+        """One step of inverse iteration restricted to the coarse space, in fine unknowns:
+        ``Z = P Ac⁻¹ Pᵀ W P Rc`` for ``Rc`` ``(n_coarse, k)`` and ``weigh(Y) = W Y``.
+
+        The mechanism probe's use: rigid motions of parts (and the motions a joint
+        allows) are piecewise linear, which the coarse space holds exactly, so a
+        (near-)mechanism shows in the coarse pencil as it does in the fine one, and the
+        Ritz value of the fine pencil on ``Z`` bounds λ_min from above — without a CG
+        solve.
+        """
+        Y = self.P @ Rc
+        Zc = self.coarse.solve(self.PT @ weigh(Y))
+        return self.P @ Zc.reshape(self.n_coarse, -1)
+
     def free(self) -> None:
         self.coarse.free()
