@@ -54,8 +54,9 @@ def geometry(
     el = ELEMENTS[kind]
     rule = quadrature.tet_rule(el.STIFFNESS_DEGREE if degree is None else degree)
     dN_ref = el.shape_grad(rule.points)  # (q, a, j)
-    J = np.einsum("eai,qaj->eqij", X, dN_ref)  # J_ij = ∂x_i/∂ξ_j
-    det = np.linalg.det(J)
+    # J_ij = ∂x_i/∂ξ_j: one BLAS product over all cells (einsum here is 4× slower)
+    J = np.tensordot(X, dN_ref, axes=([1], [1])).transpose(0, 2, 1, 3)
+    det, invJ = _det_inv3(J)
     scale = np.abs(det).max(initial=0.0)
     bad = np.nonzero((det <= 1e-12 * scale).any(axis=1))[0]
     if bad.size:
@@ -65,9 +66,29 @@ def geometry(
             where,
             "check the mesh orientation and quality (gmsh: Mesh.Optimize / OptimizeNetgen)",
         )
-    invJ = np.linalg.inv(J)  # (e, q, j, i) = ∂ξ_j/∂x_i
-    dN = np.einsum("qaj,eqji->eqai", dN_ref, invJ)
+    dN = np.matmul(dN_ref[None], invJ)  # (e, q, a, i) = Σ_j ∂N_a/∂ξ_j ∂ξ_j/∂x_i
     return Geometry(el.shape(rule.points), dN, det * rule.weights[None, :])
+
+
+def _det_inv3(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Determinants ``(...)`` and inverses ``(..., 3, 3)`` of 3 × 3 matrices by cofactors
+    (vectorised; ``np.linalg.inv`` calls LAPACK once per matrix).  Callers reject
+    det ≤ 0 before using the inverse; a zero det gives inf/nan there, not an error."""
+    a, b, c = J[..., 0, 0], J[..., 0, 1], J[..., 0, 2]
+    d, e, f = J[..., 1, 0], J[..., 1, 1], J[..., 1, 2]
+    g, h, i = J[..., 2, 0], J[..., 2, 1], J[..., 2, 2]
+    A, B, C = e * i - f * h, f * g - d * i, d * h - e * g  # cofactors of the first row
+    det = a * A + b * B + c * C
+    adj = np.stack(
+        [
+            np.stack([A, c * h - b * i, b * f - c * e], axis=-1),
+            np.stack([B, a * i - c * g, c * d - a * f], axis=-1),
+            np.stack([C, b * g - a * h, a * e - b * d], axis=-1),
+        ],
+        axis=-2,
+    )
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return det, adj / det[..., None, None]
 
 
 def stiffness(geo: Geometry, E: float, nu: float) -> np.ndarray:
