@@ -93,6 +93,17 @@ def summary_table(res: dict) -> str:
                 f"{k['min']:.4g}-{k['max']:.4g} N/mm, median {k['median']:.4g}",
             )
         )
+    d = res.get("dynamics")
+    if d:
+        lam = d["lowest_buckling_factor"]
+        rows.append(
+            (
+                "frequencies (beam model)",
+                ", ".join(f"{f:.4g}" for f in d["frequencies_Hz"][:3])
+                + " Hz; lowest buckling factor "
+                + ("none" if lam is None else f"{lam:.4g}"),
+            )
+        )
     if "compliance_budget" in res:
         b = res["compliance_budget"]
         top = sorted([*b["parts"].items(), *b["joints"].items()], key=lambda kv: -kv[1]["share"])[
@@ -318,7 +329,7 @@ def run_case(
         extra_md = gen.report if gen is not None else ""
         captions = [(p.path.name, p.caption) for p in pictures]
         if gen is not None and gen.extras is not None:
-            with timer.stage("more analysis", "the plugin's (stiffness map)"):
+            with timer.stage("more analysis", "the plugin's (stiffness map, frequencies)"):
                 pics, more, md = gen.extras(tmp, images and case.output.images)
             captions += pics
             res = res.with_extra(more)

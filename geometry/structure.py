@@ -281,7 +281,10 @@ def generated_case(case: AthenaCase) -> GeneratedCase:
         if "next_change" in conv:
             why += f", and changes {100 * conv['next_change']:.2f} % on the next finer one"
         summary.append(("mesh convergence", why))
-    extras = map_extras(case) if case.stiffness_map is not None else None
+    from geometry.robot_dynamics import extras_with_dynamics
+
+    inner = map_extras(case) if case.stiffness_map is not None else None
+    extras = extras_with_dynamics(case, label, inner)
     return GeneratedCase(
         data, mesh, results=results, summary=summary, warnings=warnings, extras=extras
     )

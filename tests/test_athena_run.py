@@ -75,6 +75,25 @@ def test_generated_plain_case_reruns_to_the_same_numbers(robot_run, tmp_path):
     assert again["case"] == f"{arch}-model"
 
 
+@pytest.mark.parametrize("step", ["frequency", "buckling"])
+def test_robot_frequencies_and_buckling_are_the_plain_beam_models(robot_run, tmp_path, step):
+    """The report's dynamics (issue 13, item 4) are the beam model's: the plain case the
+    run wrote (model.yaml), run as a frequency or buckling step by fem.run, gives the
+    same numbers; and they are plausible (positive, ascending, no zero mode)."""
+    _, out, res = robot_run
+    d = res["dynamics"]
+    assert d["zero_modes"] == 0 and np.all(np.diff(d["frequencies_Hz"]) >= 0)
+    assert d["frequencies_Hz"][0] > 0 and d["lowest_buckling_factor"] > 0
+    n = 6 if step == "frequency" else 3
+    sets = [f"step.type={step}", f"step.modes={n}"]
+    again = run(out / "model.yaml", tmp_path / "again", sets, quiet=True, images=False)
+    if step == "frequency":
+        assert again["frequencies_Hz"] == pytest.approx(d["frequencies_Hz"], rel=1e-8)
+    else:
+        assert again["buckling_factors"] == pytest.approx(d["buckling_factors"], rel=1e-8)
+    assert "Natural frequencies and buckling" in (out / "report.md").read_text()
+
+
 def test_the_run_is_the_beam_model_of_the_geometry_package(robot_run):
     # the CLI path (plugin → plain files → reader) gives what the Python path gives
     arch, _, res = robot_run

@@ -154,6 +154,12 @@ RESULT_KEYS: dict[str, tuple[str, str]] = {
         "K_lateral_2_N_per_mm / K_principal_1_N_per_mm: {min, median, max, softest_at_mm}, "
         "errors}; every pose in <case>_stiffness_map.csv",
     ),
+    "dynamics": (
+        "Hz",
+        "robot cases: the first natural frequencies and buckling factors of the beam-fidelity "
+        "model at the same pose: {model, frequencies_Hz, zero_modes, buckling_factors, "
+        "lowest_buckling_factor, unknowns}",
+    ),
     "architecture": ("", "robot architecture of a generated case (athena1, athena2)"),
     "fidelity": ("", "idealisation of the generated model (beam, solid)"),
     "pose": ("deg, mm", "instrument pose of the structural model: psi, theta, phi, l_ins"),
