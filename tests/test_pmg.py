@@ -233,3 +233,25 @@ def test_pmg_names_a_mechanism_as_the_direct_solver_does(what, monkeypatch):
         # the coarse-space probe estimates λ_min as the direct probe does (measured 0.4 %)
         assert len(probed) == 2 and probed[1] == pytest.approx(probed[0], rel=0.05)
     assert messages[0] == messages[1]
+
+
+def test_optional_unit_loads_are_dropped_on_pmg_and_kept_after_a_fallback(monkeypatch):
+    """Optional unit loads (the tip stiffness) cost a CG solve each on pmg, so they are
+    dropped; when pmg falls back to a direct factor, they are solved after all, and equal
+    the direct path's flexibility columns."""
+    import scipy.sparse as sp
+
+    model = constrained_bar()
+    dm = build_dofmap(model)
+    b = model.reference_points["b"]
+    dofs = dm.offset[b] + np.arange(6)
+    E = sp.csr_matrix((np.ones(6), (dofs, np.arange(6))), shape=(dm.n_dofs, 6))
+    ref = analyse(model, solver="pardiso", unit_loads=E, unit_loads_optional=True)
+    assert ref.unit_responses is not None
+    sol = analyse(model, solver="pmg", unit_loads=E, unit_loads_optional=True)
+    assert sol.solver["method"] == "pmg" and sol.unit_responses is None
+    monkeypatch.setattr(solvers, "PMG_TRIAL_RESIDUAL", 1e-30)
+    fell = analyse(model, solver="pmg", unit_loads=E, unit_loads_optional=True)
+    assert fell.solver["method"] == "pardiso"
+    scale = np.abs(ref.unit_responses).max()
+    assert np.abs(fell.unit_responses - ref.unit_responses).max() < 1e-10 * scale

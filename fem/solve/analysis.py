@@ -330,14 +330,22 @@ def analyse(
             except SolverError:
                 mechanism.diagnose(model, dm, el, K, Kr)  # raises MechanismError if it finds one
                 raise
-    if unit_loads_optional and fac.method in ITERATIVE:
-        unit_loads = None  # a CG solve per column: only when asked for
-    E = sp.csr_matrix((dm.n_dofs, 0)) if unit_loads is None else sp.csr_matrix(unit_loads)
-    if E.shape[0] != dm.n_dofs:
-        raise ValueError(f"unit_loads must have {dm.n_dofs} rows, got {E.shape[0]}")
-    n_units = E.shape[1]
-    with timer.stage("solve", _solve_note(len(f_cases), n_units)):
+
+    def unit_columns(drop: bool) -> sp.csr_matrix:
+        # optional unit loads cost a CG solve per column on the iterative paths: dropped
+        E = sp.csr_matrix((dm.n_dofs, 0))
+        if unit_loads is not None and not drop:
+            E = sp.csr_matrix(unit_loads)
+        if E.shape[0] != dm.n_dofs:
+            raise ValueError(f"unit_loads must have {dm.n_dofs} rows, got {E.shape[0]}")
+        return E
+
+    E = unit_columns(unit_loads_optional and fac.method in ITERATIVE)
+    with timer.stage("solve", _solve_note(len(f_cases), E.shape[1])):
         ur = _solve_and_probe(model, dm, el, K, Kr, fr, fac, D)
+        # p-multigrid that fell back to a direct factor takes the unit loads after all
+        E = unit_columns(unit_loads_optional and fac.method in ITERATIVE)
+        n_units = E.shape[1]
         # the other right-hand sides in one block on the same factorisation: gravity alone
         # (sag is not stiffness, so results give K from the other loads alone, u − u_gravity),
         # the load cases (each with the supports' prescribed values) and the unit loads

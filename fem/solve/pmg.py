@@ -5,17 +5,17 @@ A TET10 mesh holds a TET4 mesh on its corner nodes: interpolating every mid-edge
 linearly from its edge's two ends (the TET10 shape functions restricted to linear fields)
 gives a prolongation ``P`` from the corner DOFs to all DOFs that reproduces the rigid
 modes and every linear displacement field exactly.  The coarse operator ``Pᵀ K P`` is a
-TET4-sparsity matrix of about 1/7 the unknowns and 1/10 the factor fill, cheap to factor
-with PARDISO; Gauss–Seidel sweeps (pyamg's compiled kernel, forward before the coarse
-correction and backward after, so that the cycle is symmetric and CG may use it) remove
-the high-frequency error the coarse space cannot see.  CG in double precision with this
-cycle converges in a few tens of iterations, independent of the mesh size, and needs the
-fine matrix and the coarse factor only: about a third of the memory of factoring ``K``.
+TET4-sparsity matrix of about 1/7 the unknowns, cheap to factor with PARDISO (0.15 GiB
+against 2.5 GiB for K at 308k DOFs).  Gauss–Seidel sweeps (pyamg's compiled kernel,
+forward before the coarse correction and backward after, so that the cycle is symmetric
+and CG may use it) remove the high-frequency error the coarse space cannot see.  CG in
+double precision with this cycle converges in a few tens of iterations (26 on the
+cantilever from 100k to 1M DOFs), and needs the fine matrix and the coarse factor only:
+a fifth of the direct path's peak memory at 1M DOFs, two fifths at 300k.
 
-The method: Gauss–Seidel smoothing with a direct coarse solve on the lower polynomial
-degree is the classic p-multigrid of Rønquist & Patera (1987) for spectral elements and
-of Fidkowski et al. (2005) for DG; its use as a CG preconditioner for quadratic
-tetrahedra is the "p-MG" preconditioner of commercial codes' iterative solvers.
+The method: smoothing plus a direct coarse solve on the lower polynomial degree is the
+p-multigrid of Rønquist & Patera (1987) for spectral elements and of Fidkowski et al.
+(2005) for discontinuous Galerkin; here it is a two-level preconditioner for CG.
 
 Constraints: ``P`` is built in the reduced unknowns of :class:`fem.constraints.Elimination`.
 A mid-edge DOF is interpolated only while its two ends are either retained unknowns or

@@ -9,9 +9,10 @@ Back-ends:
   back to the double factorisation by itself when CG stalls (ill-conditioned models);
 * ``pmg`` — TET10 models: conjugate gradients preconditioned by the two-level
   p-multigrid cycle of :mod:`fem.solve.pmg` (the model's own TET4 corner-node mesh,
-  factored by PARDISO, plus Gauss–Seidel sweeps); a third of the memory of the direct
-  factor and, from ~150k unknowns, faster than it; falls back to the direct path by
-  itself when CG does not converge;
+  factored by PARDISO, plus Gauss–Seidel sweeps); on the TET10 cantilever 0.8 / 0.4 /
+  0.2 of the direct path's peak memory and 0.6 / 0.3 / 0.16 of its set-up + solve time at
+  100k / 300k / 1M unknowns; falls back to the direct path by itself when CG converges
+  slowly;
 * ``amg`` — pyamg smoothed aggregation with the rigid-body modes as near-null
   space, as a preconditioner for conjugate gradients (a third of the memory);
 * ``superlu`` — scipy's SuperLU, the fallback where MKL is unavailable (≈20× slower).
@@ -103,9 +104,10 @@ def choose(K: sp.csr_matrix, method: Method = "auto", n_coarse: int | None = Non
     return "mixed" if need * SINGLE_FACTOR_SHARE < free else "amg"
 
 
-# p-multigrid against the double factorisation, TET10 cantilever (benchmarks/README.md):
-# at 99k unknowns 1.9 s vs 3.2 s set-up + solve, at 306k 5.9 s vs 13.5 s, at 1.06M 26 s
-# vs 125 s; below ~50k PARDISO's factor is a second or less and needs no iterations.
+# p-multigrid against the double factorisation, TET10 cantilever (benchmarks/README.md,
+# 2026-12-18): set-up + solve 2.1 s vs 3.8 s at 100k unknowns, 6.8 vs 22.1 s at 308k,
+# 33 vs 211 s at 1.06M.  The 50k threshold is not tuned: below it PARDISO's factor takes
+# about a second and needs no iterations.
 PMG_MIN_UNKNOWNS = 50_000
 # a pure TET10 mesh has ~1/7 of its unknowns on corners; mixed models keep more coarse
 PMG_MAX_SHARE = 0.35
