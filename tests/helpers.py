@@ -255,3 +255,18 @@ def tet_gauss(m: int) -> tuple[np.ndarray, np.ndarray]:
     wu, wv, ws = (a.ravel() for a in np.meshgrid(w, w, w, indexing="ij"))
     pts = np.column_stack([u, v * (1 - u), s * (1 - u) * (1 - v)])
     return pts, wu * wv * ws * (1 - u) ** 2 * (1 - v)
+
+
+def run_ccx(ccx: str, cwd, stem: str) -> None:
+    """Run CalculiX on ``cwd/stem.inp`` (one thread, a clean environment); raises when ccx
+    fails."""
+    import subprocess
+
+    subprocess.run(
+        [ccx, "-i", stem],
+        cwd=cwd,
+        capture_output=True,
+        timeout=300,
+        check=True,
+        env={"OMP_NUM_THREADS": "1", "PATH": "/usr/bin:/bin"},
+    )

@@ -13,12 +13,11 @@ from __future__ import annotations
 import math
 import re
 import shutil
-import subprocess
 
 import meshio
 import numpy as np
 import pytest
-from helpers import box_tet4, material, to_tet10
+from helpers import box_tet4, material, run_ccx, to_tet10
 
 from fem.elements.geometric import solid_geometric_stiffness
 from fem.elements.sections import circle
@@ -213,14 +212,7 @@ def test_tet10_column_against_calculix_buckle(tmp_path):
     export_model(model, deck, "calculix", heading="column")
     text = deck.read_text().replace("*STATIC\n", "*BUCKLE\n3, 1e-9\n")
     deck.write_text(text.replace("*NODE PRINT, NSET=ALL_NODES\nU\n", ""))
-    subprocess.run(
-        [CCX, "-i", "col"],
-        cwd=tmp_path,
-        capture_output=True,
-        timeout=300,
-        check=True,
-        env={"OMP_NUM_THREADS": "1", "PATH": "/usr/bin:/bin"},
-    )
+    run_ccx(CCX, tmp_path, "col")
     dat = (tmp_path / "col.dat").read_text()
     table = dat[dat.index("B U C K L I N G") :]
     theirs = [float(v) for v in re.findall(r"^\s+\d+\s+([-+.\dE]+)\s*$", table, re.M)][:3]

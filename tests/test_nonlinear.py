@@ -1,0 +1,153 @@
+"""Geometrically nonlinear solids (fem/solve/nonlinear.py), first part of issue 13 item 1.
+
+References that are not the code under test:
+
+- the elastica of the same cantilever (scipy's solve_bvp);
+- a tiny load: the linear solution (the nonlinear one differs by O(δ/L) ~ 2e-8 there);
+- objectivity: a finite rigid rotation strains nothing, so the internal force vanishes;
+- the tangent against central finite differences of the internal force;
+- CalculiX ``NLGEOM`` (St. Venant–Kirchhoff for ``*ELASTIC``) on the same TET10 mesh,
+  a cantilever under a tip load with PL²/EI = 0.57 (tip rotation ~16°): measured
+  3.0e-7 of the largest displacement (ccx prints 7 digits); the issue asks ≤ 1e-4.
+"""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+from helpers import box_tet4, material, run_ccx, to_tet10
+
+from fem.errors import InputError
+from fem.export.deck import export_model
+from fem.model import KinematicCoupling, Model, NodalLoad, Part, Support
+from fem.solve.analysis import analyse, build_dofmap
+from fem.solve.nonlinear import internal_force_and_tangent, solve_nonlinear
+
+MAT = material()
+L = 100.0
+CCX = shutil.which("ccx")
+
+
+def cantilever(P: float) -> Model:
+    pts, cells = to_tet10(*box_tet4((10, 2, 2), (L, 10.0, 10.0)))
+    root = np.nonzero(pts[:, 0] < 1e-9)[0]
+    tip = np.nonzero(pts[:, 0] > L - 1e-9)[0]
+    return Model(
+        pts,
+        (Part("beam", "tet10", cells, MAT),),
+        supports=(Support("root", root, (0, 1, 2), (0.0, 0.0, 0.0)),),
+        loads=(NodalLoad("P", tip, np.array([0, 0, -P, 0, 0, 0])),),
+    )
+
+
+def test_a_tiny_load_reproduces_the_linear_step():
+    model = cantilever(1e-3)
+    lin = analyse(model, "superlu").displacement
+    nl = solve_nonlinear(model, increments=1)
+    assert np.abs(nl.displacement - lin).max() <= 1e-6 * np.abs(lin).max()
+
+
+def test_a_rigid_rotation_strains_nothing():
+    pts, cells = to_tet10(*box_tet4((2, 2, 2), (2.0, 3.0, 4.0), distort=0.2))
+    model = Model(pts, (Part("b", "tet10", cells, MAT),))
+    dm = build_dofmap(model)
+    c, s = np.cos(1.0), np.sin(1.0)  # 57° about an oblique axis: R = Rz Rx
+    R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+    u = (pts @ R.T - pts).ravel()
+    f, _ = internal_force_and_tangent(model, dm, u)
+    f_unit, _ = internal_force_and_tangent(model, dm, 1e-3 * u)  # a strained state's scale
+    assert np.abs(f).max() <= 1e-9 * np.abs(f_unit).max()
+
+
+def test_the_tangent_is_the_derivative_of_the_internal_force():
+    pts, cells = to_tet10(*box_tet4((2, 1, 1), (2.0, 1.0, 1.0), distort=0.1))
+    model = Model(pts, (Part("b", "tet10", cells, MAT),))
+    dm = build_dofmap(model)
+    rng = np.random.default_rng(3)
+    u = 0.05 * rng.standard_normal(dm.n_dofs)
+    d = 1e-6 * rng.standard_normal(dm.n_dofs)
+    _, K = internal_force_and_tangent(model, dm, u)
+    fp, _ = internal_force_and_tangent(model, dm, u + d)
+    fm, _ = internal_force_and_tangent(model, dm, u - d)
+    # central differences: error O(|d|²), here ~1e-12 of K d
+    assert np.abs((fp - fm) / 2 - K @ d).max() <= 1e-7 * np.abs(K @ d).max()
+
+
+def elastica_tip(alpha: float) -> tuple[float, float]:
+    """Tip (δ_x, δ_z) / L of the inextensible Euler–Bernoulli cantilever under a vertical
+    end load with PL²/EI = ``alpha``: EI θ'' = P cos θ, θ(0) = 0, θ'(L) = 0 (scipy's
+    solve_bvp on s/L; independent of the finite elements)."""
+    from scipy.integrate import cumulative_trapezoid, solve_bvp
+
+    s = np.linspace(0.0, 1.0, 401)
+    sol = solve_bvp(
+        lambda s, y: np.vstack([y[1], alpha * np.cos(y[0])]),
+        lambda a, b: np.array([a[0], b[1]]),
+        s,
+        np.zeros((2, s.size)),
+        tol=1e-10,
+    )
+    assert sol.status == 0
+    th = sol.sol(s)[0]
+    x = cumulative_trapezoid(np.cos(th), s, initial=0.0)[-1]
+    z = cumulative_trapezoid(np.sin(th), s, initial=0.0)[-1]
+    return x - 1.0, z
+
+
+def test_large_deflection_against_the_elastica():
+    """PL²/EI = 0.57: the elastica's tip deflection is 0.965 of the linear beam's and the
+    tip moves in by 0.0205 L.  The solid's own linear deflection is 1 % below the beam's
+    (shear, the clamped root's Poisson restraint), so the solid is compared through its
+    ratio nonlinear / linear (measured 0.9661 against 0.9651) and the shortening (measured
+    −0.0202 against −0.0205 L)."""
+    P, E, b = 1e4, MAT.E, 10.0
+    alpha = P * L**2 / (E * b**4 / 12)
+    ex, ez = elastica_tip(alpha)
+    nl = solve_nonlinear(cantilever(P), increments=5)
+    lin = analyse(cantilever(P), "superlu").displacement
+    tip = np.nonzero(nl.model.points[:, 0] > L - 1e-9)[0]
+    uz, ux = nl.displacement[tip, 2].mean(), nl.displacement[tip, 0].mean()
+    assert uz / lin[tip, 2].mean() == pytest.approx(-ez / (alpha / 3), rel=5e-3)
+    assert ux / L == pytest.approx(ex, rel=3e-2)
+    assert all(h["iterations"] <= 8 for h in nl.history)  # Newton converges quadratically
+
+
+@pytest.mark.skipif(
+    CCX is None, reason="CalculiX (ccx) is not on PATH: apt-get install calculix-ccx"
+)
+def test_against_calculix_nlgeom_on_the_same_mesh(tmp_path):
+    model = cantilever(1e4)
+    nl = solve_nonlinear(model, increments=5, tol=1e-10)
+    deck = tmp_path / "c.inp"
+    export_model(model, deck, "calculix", heading="nlgeom cantilever")
+    text = deck.read_text().replace(
+        "*STEP\n*STATIC\n", "*STEP, NLGEOM, INC=100\n*STATIC\n0.2, 1.0, 1e-5, 0.2\n"
+    )
+    deck.write_text(text)
+    run_ccx(CCX, tmp_path, "c")
+    last = (tmp_path / "c.dat").read_text().split("displacements")[-1]
+    U = {}
+    for line in last.splitlines():
+        f = line.split()
+        if len(f) == 4 and f[0].isdigit():
+            U[int(f[0])] = [float(x) for x in f[1:]]
+    got = np.array([U[i + 1] for i in range(model.points.shape[0])])
+    assert np.abs(got - nl.displacement).max() <= 1e-5 * np.abs(nl.displacement).max()
+
+
+def test_couplings_are_refused_until_their_finite_rotations_exist():
+    base = cantilever(1.0)
+    tip = base.loads[0].nodes
+    rp = base.points.shape[0]
+    model = Model(
+        np.vstack([base.points, [[L + 5, 5, 5]]]),
+        base.parts,
+        reference_points={"tip": rp},
+        supports=base.supports,
+        kinematic_couplings=(KinematicCoupling("k", rp, tip),),
+        loads=(NodalLoad("P", np.array([rp]), np.array([0, 0, -1.0, 0, 0, 0])),),
+    )
+    with pytest.raises(InputError, match="couplings"):
+        solve_nonlinear(model)
