@@ -269,8 +269,10 @@ def run_case(
             written = sorted(p.name for p in tmp.iterdir())
             stats = {**stats, "output_dir": str(out), "files_written": written, "summary": []}
             return stats, None, model
-        if case.step.type in ("frequency", "buckling"):
-            step = _frequency_step if case.step.type == "frequency" else _buckling_step
+        if case.step.type in ("frequency", "buckling") or case.step.nlgeom:
+            step = {"frequency": _frequency_step, "buckling": _buckling_step}.get(
+                case.step.type, _nonlinear_step
+            )
             d = step(case, model, tmp, name, notes, timer, images, camera)
             written = sorted(p.name for p in tmp.iterdir())
             return (
@@ -413,6 +415,42 @@ def _buckling_step(case, model, tmp: Path, name: str, notes, timer, images, came
     return res
 
 
+def _nonlinear_step(case, model, tmp: Path, name: str, notes, timer, images, camera) -> dict:
+    """A geometrically nonlinear static step (``step: {nlgeom: true}``): the linear step
+    for comparison, then Newton–Raphson; ``results.json``, ``model.vtu``, ``nlgeom.png``,
+    ``parts.png`` and the report into ``tmp``; returns the results mapping."""
+    from fem.output.images import render_parts
+    from fem.output.nonlinear import (
+        nonlinear_results,
+        render_nonlinear,
+        write_nonlinear_reports,
+        write_nonlinear_vtu,
+    )
+    from fem.solve.analysis import analyse
+    from fem.solve.nonlinear import solve_nonlinear
+
+    lin = analyse(model, case.solver.method, timer, case.solver.rtol, recover_stresses=False)
+    with timer.stage("nlgeom", f"{case.step.increments} increments"):
+        nl = solve_nonlinear(model, case.step.increments, case.step.tolerance)
+    for h in nl.history:
+        timer.say(
+            f"  t = {h['t']:.4g}: {h['iterations']} iterations, residuals "
+            + " ".join(f"{r:.1e}" for r in h["residuals"])
+        )
+    with timer.stage("write vtu"):
+        write_nonlinear_vtu(tmp / "model.vtu", nl, lin)
+    pictures = []
+    if images and case.output.images:
+        with timer.stage("images", "deformed shape"):
+            pictures = [render_nonlinear(nl, lin, tmp, name)]
+            pictures.append(render_parts(model, tmp, name, camera, "nonlinear static step"))
+    res = nonlinear_results(name, nl, lin, case.output.tip, notes)
+    res["timings_s"] = dict(timer.timings)
+    jsonio.write(tmp / "results.json", res)
+    write_nonlinear_reports(tmp, res, pictures, case.description)
+    return res
+
+
 def located(exc: InputError, case: Path, out: Path | None = None) -> str:
     """The message of ``exc``, naming the case file when it names no file of the run (a
     mechanism or a constraint conflict names parts and joints, a bad --set its text), at
@@ -484,6 +522,10 @@ def main(argv: list[str] | None = None) -> int:
         from fem.output.buckling import buckling_summary
 
         print(buckling_summary(res))
+    elif res.get("step") == "static, nlgeom":
+        from fem.output.nonlinear import nonlinear_summary
+
+        print(nonlinear_summary(res))
     else:
         print(check_table(res) if args.check else summary_table(res))
     files = ", ".join(res["files_written"])

@@ -151,3 +151,49 @@ def test_couplings_are_refused_until_their_finite_rotations_exist():
     )
     with pytest.raises(InputError, match="couplings"):
         solve_nonlinear(model)
+
+
+def test_nonlinear_step_from_a_case_file(tmp_path):
+    """``step: {nlgeom: true}`` on the verification cantilever at 10 kN (PL²/EI = 0.57):
+    the run reports the nonlinear tip displacement beside the linear one, their
+    difference against the elastica's (−3.49 %), balance of forces and moments about the
+    deformed shape, the VTU with both fields and the report."""
+    from pathlib import Path
+
+    import meshio
+
+    from fem.output import jsonio
+    from fem.run import main
+
+    src = Path(__file__).resolve().parents[1] / "cases/verification"
+    (tmp_path / "cantilever.geo").write_text((src / "cantilever.geo").read_text())
+    text = (src / "cantilever.yaml").read_text().replace("[0, 0, -100]", "[0, 0, -10000]")
+    (tmp_path / "c.yaml").write_text(text + "step: {nlgeom: true, increments: 4}\n")
+    out = tmp_path / "out"
+    assert (
+        main([str(tmp_path / "c.yaml"), "--out", str(out), "--quiet", "--set", "mesh.size=5"]) == 0
+    )
+    res = jsonio.loads_strict((out / "results.json").read_text())
+    assert res["step"] == "static, nlgeom" and res["nlgeom"]["increments"] == 4
+    alpha = 1e4 * 100.0**2 / (MAT.E * 10.0**4 / 12)
+    ex, ez = elastica_tip(alpha)
+    # |δ| of the elastica's tip (with its shortening) over the linear beam's
+    elastica = 100 * (np.hypot(ex, ez) / (alpha / 3) - 1)
+    assert res["nonlinear_difference_percent"] == pytest.approx(elastica, abs=0.5)
+    assert res["equilibrium_error"] < 1e-9 and res["nlgeom"]["final_residual"] < 1e-8
+    vtu = meshio.read(out / "model.vtu")
+    assert {"displacement", "displacement_linear"} <= set(vtu.point_data)
+    assert "Nonlinear beside linear" in (out / "report.md").read_text()
+
+
+def test_nlgeom_on_a_frequency_step_is_a_schema_error(tmp_path, capsys):
+    from pathlib import Path
+
+    from fem.run import main
+
+    src = Path(__file__).resolve().parents[1] / "cases/verification"
+    (tmp_path / "cantilever.geo").write_text((src / "cantilever.geo").read_text())
+    text = (src / "cantilever.yaml").read_text()
+    (tmp_path / "c.yaml").write_text(text + "step: {type: frequency, nlgeom: true}\n")
+    assert main([str(tmp_path / "c.yaml"), "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    assert "nlgeom applies to a static step" in capsys.readouterr().err

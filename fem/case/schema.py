@@ -262,6 +262,17 @@ class StepSpec(Strict):
         ge=1,
         le=500,
     )
+    nlgeom: bool = F(
+        False,
+        doc="static step: geometrically nonlinear (total Lagrangian, St. Venant-Kirchhoff; "
+        "solids with supports and loads; loads keep their direction; Abaqus NLGEOM)",
+    )
+    increments: int = F(
+        5, doc="nlgeom: equal load increments (halved on divergence)", ge=1, le=1000
+    )
+    tolerance: float = F(
+        1e-8, doc="nlgeom: relative residual and increment norms of convergence", gt=0, lt=1e-2
+    )
 
     @model_validator(mode="after")
     def _modes(self):
@@ -271,6 +282,12 @@ class StepSpec(Strict):
             )
         if self.type == "buckling" and "modes" not in self.model_fields_set:
             self.modes = 5
+        if self.type != "static" and self.nlgeom:
+            raise ValueError("nlgeom applies to a static step (type: static)")
+        nl_keys = {"increments", "tolerance"} & self.model_fields_set
+        if nl_keys and not self.nlgeom:
+            keys = ", ".join(sorted(nl_keys))
+            raise ValueError(f"{keys} apply to a nonlinear step (nlgeom: true)")
         return self
 
 

@@ -112,10 +112,12 @@ def render_modes(ms: Any, out: Path, title: str, n_shown: int = 4):
     return Picture(path, caption)
 
 
-def render_mode_shapes(model: Any, shapes: list, labels: list[str], path: Path) -> Path:
+def render_mode_shapes(
+    model: Any, shapes: list, labels: list[str], path: Path, factor: float | None = None
+) -> Path:
     """Draw each of ``shapes`` (``(n_nodes, 6)`` per node, NaN allowed) deformed to 8 % of
-    the model size over the undeformed edges, coloured by |u|, titled by ``labels``,
-    two per row, into ``path`` (PNG)."""
+    the model size (or by ``factor``, the same for all) over the undeformed edges,
+    coloured by |u|, titled by ``labels``, two per row, into ``path`` (PNG)."""
     from fem.output.images import _model_grid, _pyvista
 
     pv = _pyvista()
@@ -130,7 +132,7 @@ def render_mode_shapes(model: Any, shapes: list, labels: list[str], path: Path) 
         pl.subplot(k // cols, k % cols)
         u = np.nan_to_num(np.asarray(shape)[:, :3])
         umax = float(np.linalg.norm(u[used], axis=1).max())
-        scale = 0.08 * size / umax if umax > 0 else 1.0
+        scale = factor if factor is not None else (0.08 * size / umax if umax > 0 else 1.0)
         grid = _model_grid(model)
         grid.point_data["|u|"] = np.linalg.norm(u, axis=1) / max(umax, 1e-300)
         grid.point_data["u"] = u
