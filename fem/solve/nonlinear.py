@@ -156,7 +156,12 @@ def solve_nonlinear(
             r = T.T @ (t_new * f_ext - f_int)
             fn = max(np.linalg.norm(T.T @ (t_new * f_ext)), 1e-300)
             Kr = (T.T @ K @ T).tocsr()
-            dz = solvers.factorize(Kr, "superlu" if Kr.shape[0] < 20_000 else "pardiso").solve(r)
+            try:
+                fac = solvers.factorize(Kr, "superlu" if Kr.shape[0] < 20_000 else "pardiso")
+                dz = fac.solve(r)
+            except SolverError:  # an indefinite tangent (past a limit point): cut back
+                its["residuals"].append(float("inf"))
+                break
             z_try = z_try + dz
             rel_r = float(np.linalg.norm(r) / fn)
             rel_u = float(np.linalg.norm(dz) / max(np.linalg.norm(z_try), 1e-300))
