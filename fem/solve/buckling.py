@@ -140,7 +140,7 @@ def buckling(
     dm, el = pre.dofmap, pre.elimination
     t0 = time.perf_counter()
     with timer.stage("geometric stiffness"):
-        K, _ = assemble(model, dm)  # again: analyse keeps K to itself (a few % of the step)
+        K, _ = assemble(model, dm)  # a second assembly: analyse does not return its K
         Kr = reduce_matrix(K, el)
         Kg = geometric_stiffness(model, dm, pre.u)
         Kgr = (el.T.T @ Kg @ el.T).tocsr()
