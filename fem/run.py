@@ -353,11 +353,38 @@ def run_case(
     return d, sol, model
 
 
+def _finish_step(
+    case, model, tmp: Path, name: str, timer, images, camera, res: dict, outputs
+) -> dict:
+    """The common tail of the frequency, buckling and nonlinear steps: ``model.vtu``, the
+    step's picture and ``parts.png``, ``results.json`` with the timings, the report.
+
+    Args:
+        res: the step's results mapping (its ``*_results``).
+        outputs: ``(write_vtu(path), draw() → Picture | None, images stage note, parts.png
+            note, write_reports(folder, res, pictures, description))``.
+    """
+    from fem.output.images import render_parts
+
+    write_vtu, draw, stage_note, parts_note, write_reports = outputs
+    with timer.stage("write vtu"):
+        write_vtu(tmp / "model.vtu")
+    pictures = []
+    if images and case.output.images:
+        with timer.stage("images", stage_note):
+            pic = draw()
+            pictures = [pic] if pic is not None else []
+            pictures.append(render_parts(model, tmp, name, camera, parts_note))
+    res["timings_s"] = dict(timer.timings)
+    jsonio.write(tmp / "results.json", res)
+    write_reports(tmp, res, pictures, case.description)
+    return res
+
+
 def _frequency_step(case, model, tmp: Path, name: str, notes, timer, images, camera) -> dict:
     """A frequency step (``step: {type: frequency, modes: N}``): the modes, then
     ``results.json``, ``model.vtu`` (mode shapes), ``modes.png``, ``parts.png`` and the
     report into ``tmp``; returns the results mapping."""
-    from fem.output.images import render_parts
     from fem.output.modal import modal_results, render_modes, write_modal_reports, write_modal_vtu
     from fem.solve.modal import frequencies
 
@@ -365,19 +392,15 @@ def _frequency_step(case, model, tmp: Path, name: str, notes, timer, images, cam
         notes = [*notes, "frequency step: the case's loads are not used (free vibration)"]
         timer.warn(notes[-1])
     ms = frequencies(model, case.step.modes, solver=case.solver.method, timer=timer)
-    with timer.stage("write vtu"):
-        write_modal_vtu(tmp / "model.vtu", ms)
-    pictures = []
-    if images and case.output.images:
-        with timer.stage("images", "mode shapes"):
-            pic = render_modes(ms, tmp, name)
-            pictures = [pic] if pic is not None else []
-            pictures.append(render_parts(model, tmp, name, camera, "frequency step"))
+    outputs = (
+        lambda path: write_modal_vtu(path, ms),
+        lambda: render_modes(ms, tmp, name),
+        "mode shapes",
+        "frequency step",
+        write_modal_reports,
+    )
     res = modal_results(name, ms, notes)
-    res["timings_s"] = dict(timer.timings)
-    jsonio.write(tmp / "results.json", res)
-    write_modal_reports(tmp, res, pictures, case.description)
-    return res
+    return _finish_step(case, model, tmp, name, timer, images, camera, res, outputs)
 
 
 def _buckling_step(case, model, tmp: Path, name: str, notes, timer, images, camera) -> dict:
@@ -390,7 +413,6 @@ def _buckling_step(case, model, tmp: Path, name: str, notes, timer, images, came
         write_buckling_reports,
         write_buckling_vtu,
     )
-    from fem.output.images import render_parts
     from fem.solve.buckling import buckling
 
     if model.load_cases:
@@ -400,26 +422,21 @@ def _buckling_step(case, model, tmp: Path, name: str, notes, timer, images, came
     if bs.factors.size == 0:
         notes = [*notes, "buckling: no positive load factor (the loads stiffen every mode)"]
         timer.warn(notes[-1])
-    with timer.stage("write vtu"):
-        write_buckling_vtu(tmp / "model.vtu", bs)
-    pictures = []
-    if images and case.output.images:
-        with timer.stage("images", "buckling modes"):
-            pic = render_buckling_modes(bs, tmp, name)
-            pictures = [pic] if pic is not None else []
-            pictures.append(render_parts(model, tmp, name, camera, "buckling step"))
+    outputs = (
+        lambda path: write_buckling_vtu(path, bs),
+        lambda: render_buckling_modes(bs, tmp, name),
+        "buckling modes",
+        "buckling step",
+        write_buckling_reports,
+    )
     res = buckling_results(name, bs, notes)
-    res["timings_s"] = dict(timer.timings)
-    jsonio.write(tmp / "results.json", res)
-    write_buckling_reports(tmp, res, pictures, case.description)
-    return res
+    return _finish_step(case, model, tmp, name, timer, images, camera, res, outputs)
 
 
 def _nonlinear_step(case, model, tmp: Path, name: str, notes, timer, images, camera) -> dict:
     """A geometrically nonlinear static step (``step: {nlgeom: true}``): the linear step
     for comparison, then Newton–Raphson; ``results.json``, ``model.vtu``, ``nlgeom.png``,
     ``parts.png`` and the report into ``tmp``; returns the results mapping."""
-    from fem.output.images import render_parts
     from fem.output.nonlinear import (
         nonlinear_results,
         render_nonlinear,
@@ -437,18 +454,15 @@ def _nonlinear_step(case, model, tmp: Path, name: str, notes, timer, images, cam
             f"  t = {h['t']:.4g}: {h['iterations']} iterations, residuals "
             + " ".join(f"{r:.1e}" for r in h["residuals"])
         )
-    with timer.stage("write vtu"):
-        write_nonlinear_vtu(tmp / "model.vtu", nl, lin)
-    pictures = []
-    if images and case.output.images:
-        with timer.stage("images", "deformed shape"):
-            pictures = [render_nonlinear(nl, lin, tmp, name)]
-            pictures.append(render_parts(model, tmp, name, camera, "nonlinear static step"))
+    outputs = (
+        lambda path: write_nonlinear_vtu(path, nl, lin),
+        lambda: render_nonlinear(nl, lin, tmp, name),
+        "deformed shape",
+        "nonlinear static step",
+        write_nonlinear_reports,
+    )
     res = nonlinear_results(name, nl, lin, case.output.tip, notes)
-    res["timings_s"] = dict(timer.timings)
-    jsonio.write(tmp / "results.json", res)
-    write_nonlinear_reports(tmp, res, pictures, case.description)
-    return res
+    return _finish_step(case, model, tmp, name, timer, images, camera, res, outputs)
 
 
 def located(exc: InputError, case: Path, out: Path | None = None) -> str:

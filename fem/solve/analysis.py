@@ -518,8 +518,7 @@ def _solve_and_probe(model, dm, el, K, Kr, fr, fac, D) -> np.ndarray:
             raise
         try:
             if fac.method == "pmg":  # (still pmg: it may have fallen back to direct)
-                Rc = np.random.default_rng(0).standard_normal((fac._impl.n_coarse, 2))
-                Z = fac._impl.coarse_inverse_step(lambda Y: el.T.T @ (D[:, None] * (el.T @ Y)), Rc)
+                Z = fac.coarse_inverse_step(lambda Y: el.T.T @ (D[:, None] * (el.T @ Y)))
             else:
                 Z = fac.solve(probes, rtol=1e-3, maxiter=300)
         except SolverError:

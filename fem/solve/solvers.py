@@ -186,6 +186,12 @@ class Factorization:
     def _direct(self, b: np.ndarray) -> np.ndarray:
         return self._impl.solve(b)
 
+    def coarse_inverse_step(self, weigh, k: int = 2, seed: int = 0) -> np.ndarray:
+        """``pmg`` only: one inverse-iteration step on ``k`` random coarse vectors, in the
+        coarse space (:meth:`fem.solve.pmg.TwoLevel.coarse_inverse_step`), ``(n, k)``."""
+        Rc = np.random.default_rng(seed).standard_normal((self._impl.n_coarse, k))
+        return self._impl.coarse_inverse_step(weigh, Rc)
+
     def _pmg(self, b: np.ndarray, rtol: float) -> np.ndarray:
         """CG preconditioned by the two-level cycle.
 
