@@ -140,11 +140,16 @@ class PointMass:
 
 @dataclass(frozen=True)
 class NodalLoad:
-    """Force (and moment, for 6-DOF nodes) ``total`` shared equally by ``nodes`` (``*CLOAD``)."""
+    """Force (and moment, for 6-DOF nodes) ``total`` shared equally by ``nodes`` (``*CLOAD``).
+
+    ``follows``: in a nonlinear step the load turns with its nodes' rotation (a follower
+    load, 6-DOF nodes only); linear steps do not see the difference.
+    """
 
     name: str
     nodes: np.ndarray
     total: np.ndarray  # (6,) fx fy fz mx my mz
+    follows: bool = False
 
 
 @dataclass(frozen=True)

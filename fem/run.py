@@ -104,6 +104,18 @@ def summary_table(res: dict) -> str:
                 + ("none" if lam is None else f"{lam:.4g}"),
             )
         )
+    nl = res.get("nonlinear")
+    if nl and "difference_percent" in nl:
+        rows.append(
+            (
+                "nonlinear step (NLGEOM)",
+                f"tip {np.linalg.norm(nl['tip_displacement_mm']):.6g} mm, "
+                f"{nl['difference_percent']:+.3g} % from the linear step "
+                f"({nl['difference_vector_percent']:.3g} % as a vector)",
+            )
+        )
+    elif nl:
+        rows.append(("nonlinear step (NLGEOM)", f"not run: {nl['skipped']}"))
     if "compliance_budget" in res:
         b = res["compliance_budget"]
         top = sorted([*b["parts"].items(), *b["joints"].items()], key=lambda kv: -kv[1]["share"])[
@@ -170,6 +182,28 @@ def check_table(res: dict) -> str:
     ]
     w = max(len(r[0]) for r in rows)
     return "\n".join(f"{a:<{w}}  {b}" for a, b in rows)
+
+
+def _import_renderers() -> None:
+    """Import pyvista's plotting and matplotlib (1.3 s of bytecode on a cold start)."""
+    try:
+        import matplotlib.pyplot  # noqa: F401
+        import pyvista.plotting  # noqa: F401
+    except Exception:  # the images stage reports a missing or broken renderer itself
+        pass
+
+
+def _warm_renderers() -> None:
+    """Import the renderers in a background thread while the model is solved.
+
+    The solve is mostly compiled code that releases the GIL (PARDISO, sparse products), so
+    the imports overlap it instead of adding to the images stage; Python's import lock
+    makes the images stage wait for a half-done import rather than repeat it.
+    """
+    import threading
+
+    if "pyvista.plotting" not in sys.modules:
+        threading.Thread(target=_import_renderers, name="import-renderers", daemon=True).start()
 
 
 def run(
@@ -280,6 +314,8 @@ def run_case(
                 None,
                 model,
             )
+        if images and case.output.images:  # not during assembly: that holds the GIL
+            timer.on_stage("factorize", _warm_renderers)
         sol = analyse(
             model,
             case.solver.method,
@@ -332,7 +368,7 @@ def run_case(
         captions = [(p.path.name, p.caption) for p in pictures]
         if gen is not None and gen.extras is not None:
             with timer.stage("more analysis", "the plugin's (stiffness map, frequencies)"):
-                pics, more, md = gen.extras(tmp, images and case.output.images)
+                pics, more, md = gen.extras(tmp, images and case.output.images, model, sol)
             captions += pics
             res = res.with_extra(more)
             extra_md += md

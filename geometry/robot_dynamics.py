@@ -82,12 +82,19 @@ def dynamics_markdown(d: dict[str, Any], label: str) -> str:
 
 
 def extras_with_dynamics(case, label: str, inner=None):
-    """``extras(folder, images)`` that runs ``inner`` (the stiffness map, or None) and
-    then :func:`dynamics`; returns (pictures, results entries, Markdown)."""
+    """``extras(folder, images, model, solution)`` that runs ``inner`` (the stiffness map,
+    or None), then :func:`dynamics` and, on the solved model, the nonlinear step
+    (:mod:`geometry.robot_nonlinear`); returns (pictures, results entries, Markdown)."""
 
-    def extras(folder: Path, images: bool):
+    def extras(folder: Path, images: bool, model=None, solution=None):
+        from geometry.robot_nonlinear import nonlinear_markdown, nonlinear_tip
+
         pics, more, md = inner(folder, images) if inner is not None else ([], {}, "")
         d = dynamics(case)
-        return pics, {**more, **d}, md + dynamics_markdown(d["dynamics"], label)
+        more, md = {**more, **d}, md + dynamics_markdown(d["dynamics"], label)
+        if model is not None and solution is not None:
+            n = nonlinear_tip(model, solution, "tip")
+            more, md = {**more, **n}, md + nonlinear_markdown(n["nonlinear"], label)
+        return pics, more, md
 
     return extras

@@ -13,6 +13,7 @@ References that are not the code under test:
 
 from __future__ import annotations
 
+import itertools
 import shutil
 
 import numpy as np
@@ -21,7 +22,7 @@ from helpers import box_tet4, material, run_ccx, to_tet10
 
 from fem.errors import InputError
 from fem.export.deck import export_model
-from fem.model import KinematicCoupling, Model, NodalLoad, Part, Support
+from fem.model import Connector, KinematicCoupling, Model, NodalLoad, Part, Support
 from fem.solve.analysis import analyse, build_dofmap
 from fem.solve.nonlinear import internal_force_and_tangent, solve_nonlinear
 
@@ -137,19 +138,130 @@ def test_against_calculix_nlgeom_on_the_same_mesh(tmp_path):
     assert np.abs(got - nl.displacement).max() <= 1e-5 * np.abs(nl.displacement).max()
 
 
-def test_couplings_are_refused_until_their_finite_rotations_exist():
-    base = cantilever(1.0)
-    tip = base.loads[0].nodes
-    rp = base.points.shape[0]
-    model = Model(
-        np.vstack([base.points, [[L + 5, 5, 5]]]),
-        base.parts,
-        reference_points={"tip": rp},
-        supports=base.supports,
-        kinematic_couplings=(KinematicCoupling("k", rp, tip),),
-        loads=(NodalLoad("P", np.array([rp]), np.array([0, 0, -1.0, 0, 0, 0])),),
+def pendulum(F: float, k: float, arm: float = 50.0, follows: bool = False) -> Model:
+    """A rigid-offset pendulum: a 4 mm TET10 cube and RP 'tip' at its centre, ``arm`` mm
+    below RP 'hub' at the origin (−y), all kinematically coupled to the hub; a hinge about
+    z with a rotational spring ``k`` N·mm/rad joins the hub to the fixed RP 'base'; a force
+    F along +x at the tip, fixed in direction or following the tip's rotation."""
+    pts, cells = to_tet10(*box_tet4((2, 2, 2), (4.0, 4.0, 4.0)))
+    pts = pts - pts.mean(axis=0) + [0.0, -arm, 0.0]
+    n = pts.shape[0]
+    return Model(
+        np.vstack([pts, [[0.0, 0, 0], [0.0, 0, 0], [0.0, -arm, 0]]]),
+        (Part("bob", "tet10", cells, MAT),),
+        reference_points={"base": n, "hub": n + 1, "tip": n + 2},
+        supports=(Support("ground", np.array([n]), (0, 1, 2, 3, 4, 5), (0.0,) * 6),),
+        kinematic_couplings=(KinematicCoupling("arm", n + 1, np.r_[np.arange(n), n + 2]),),
+        connectors=(Connector("pivot", "hinge", n, n + 1, np.array([0, 0, 1.0]), None, {"rx": k}),),
+        loads=(NodalLoad("F", np.array([n + 2]), np.array([F, 0, 0, 0, 0, 0]), follows),),
     )
-    with pytest.raises(InputError, match="couplings"):
+
+
+def test_rigid_offset_pendulum_against_its_closed_form(monkeypatch):
+    """The offset turns with the reference point: equilibrium k θ = F a cos θ for a force
+    fixed in direction (closed form, solved by brentq) at F a / k = 2, θ = 59°; the tip
+    (a sin θ, −a cos θ) and the base's reaction (−F, and the spring's moment −k θ) to
+    1e-8.  A force that follows the tip keeps its lever arm: k θ = F a, θ = 2 rad (115°).
+    The coupled cube moves rigidly, so only the constraints and the spring act.  With the
+    tangent refreshed every iteration Newton converges quadratically on the fixed force
+    (the offset's load stiffness is in the tangent)."""
+    from scipy.optimize import brentq
+
+    from fem.solve import nonlinear
+
+    F, k, a = 40.0, 1000.0, 50.0
+    theta = brentq(lambda t: k * t - F * a * np.cos(t), 0.0, 1.5)
+    model = pendulum(F, k, a)
+    nl = solve_nonlinear(model, increments=2)
+    dm, rp = nl.dofmap, model.reference_points
+    assert nl.u[dm.offset[rp["hub"]] + 5] == pytest.approx(theta, rel=1e-8)
+    tip = model.points[rp["tip"]] + nl.displacement[rp["tip"]]
+    assert np.abs(tip - [a * np.sin(theta), -a * np.cos(theta), 0.0]).max() <= 1e-8 * a
+    o = dm.offset[rp["base"]]
+    assert np.abs(nl.reaction[o : o + 6] - [-F, 0, 0, 0, 0, -k * theta]).max() <= 1e-8 * k
+    follower = solve_nonlinear(pendulum(F, k, a, follows=True), increments=4)
+    assert follower.u[dm.offset[rp["hub"]] + 5] == pytest.approx(F * a / k, rel=1e-8)
+    monkeypatch.setattr(nonlinear, "REFACTOR_RATE", 0.0)
+    res = solve_nonlinear(model, increments=1).history[0]["residuals"]
+    # quadratic: from 1e-2 on each residual is at most ~ the square of the previous one
+    tail = [r for r in res if 1e-13 < r < 1e-2]
+    assert len(tail) >= 2 and all(b < 10 * a_**2 for a_, b in itertools.pairwise(tail))
+
+
+def test_couplings_and_connectors_at_a_tiny_load_reproduce_the_linear_step():
+    """The TET10 bar of test_pmg with a kinematic coupling at its tip, a distributing
+    coupling on its top face and a hinge with springs between two reference points, loaded
+    by forces and a moment: at 1e-4 of its loads the nonlinear step equals the linear one
+    (reference: the linear solver) to 1e-6, the issue's limit."""
+    import dataclasses
+
+    from test_pmg import constrained_bar
+
+    base = constrained_bar()
+    loads = tuple(dataclasses.replace(ld, total=1e-4 * np.asarray(ld.total)) for ld in base.loads)
+    model = dataclasses.replace(base, loads=loads)
+    lin = analyse(model, "superlu")
+    nl = solve_nonlinear(model, increments=1)
+    assert np.abs(nl.displacement - lin.displacement).max() <= 1e-6 * np.abs(lin.displacement).max()
+    assert np.abs(nl.u - lin.u).max() <= 1e-6 * np.abs(lin.u).max()  # rotations too
+    assert nl.factorisations == 1  # nearly linear: the first tangent serves the whole step
+
+
+@pytest.mark.skipif(
+    CCX is None, reason="CalculiX (ccx) is not on PATH: apt-get install calculix-ccx"
+)
+def test_kinematic_coupling_against_calculix_rigid_body_nlgeom(tmp_path):
+    """The cantilever's tip face kinematically coupled to a reference point 20 mm beyond
+    it, which carries a 6 kN tip force: the offset turns with the tip (~20°).  CalculiX's
+    ``*RIGID BODY`` is its finite-rotation rigid constraint under ``NLGEOM``; on the same
+    TET10 mesh the displacements agree to 1e-4 of the largest (the issue's limit)."""
+    import dataclasses
+
+    base = dataclasses.replace(cantilever(1.0), loads=())
+    tip = np.nonzero(base.points[:, 0] > L - 1e-9)[0]
+    n = base.points.shape[0]
+    P = 6e3
+    model = dataclasses.replace(
+        base,
+        points=np.vstack([base.points, [[L + 20.0, 5.0, 5.0]]]),
+        reference_points={"rp": n},
+        kinematic_couplings=(KinematicCoupling("tip", n, tip),),
+        loads=(NodalLoad("P", np.array([n]), np.array([0, 0, -P, 0, 0, 0])),),
+    )
+    nl = solve_nonlinear(model, increments=5, tol=1e-10)
+    deck = tmp_path / "c.inp"
+    export_model(base, deck, "calculix", heading="nlgeom rigid body")
+    ids = "\n".join(", ".join(str(i + 1) for i in tip[j : j + 8]) for j in range(0, tip.size, 8))
+    rigid = (
+        f"*NODE\n{n + 1}, {L + 20.0}, 5.0, 5.0\n{n + 2}, {L + 20.0}, 5.0, 5.0\n"
+        f"*NSET, NSET=RBTIP\n{ids}\n"
+        f"*RIGID BODY, NSET=RBTIP, REF NODE={n + 1}, ROT NODE={n + 2}\n"
+        f"*NSET, NSET=RPS\n{n + 1}\n"
+    )
+    text = deck.read_text().replace(
+        "*STEP\n*STATIC\n",
+        rigid + "*STEP, NLGEOM, INC=100\n*STATIC\n0.2, 1.0, 1e-5, 0.2\n"
+        f"*CLOAD\n{n + 1}, 3, {-P}\n*NODE PRINT, NSET=RPS\nU\n",
+    )
+    deck.write_text(text)
+    run_ccx(CCX, tmp_path, "c")
+    last = (tmp_path / "c.dat").read_text().split("time")[-2:]
+    U = {}
+    for block in last:
+        for line in block.splitlines():
+            f = line.split()
+            if len(f) == 4 and f[0].isdigit():
+                U[int(f[0])] = [float(x) for x in f[1:]]
+    got = np.array([U[i + 1] for i in range(n + 1)])
+    scale = np.abs(nl.displacement).max()
+    assert np.abs(got - nl.displacement).max() <= 1e-4 * scale
+    assert scale > 10.0  # a large motion: the rp drops more than 10 % of the length
+
+
+def test_beams_and_shells_are_refused_until_their_corotational_forms_exist():
+    pts = np.array([[0.0, 0, 0], [10.0, 0, 0]])
+    model = Model(pts, (Part("b", "beam2", np.array([[0, 1]]), MAT),))
+    with pytest.raises(InputError, match="corotational"):
         solve_nonlinear(model)
 
 

@@ -407,7 +407,8 @@ def _loads(specs, names: Names, points: np.ndarray, parts: tuple[Part, ...], at=
             vec = np.asarray(ld.total, float)
             zero = np.zeros(3)
             total = np.concatenate([vec, zero] if ld.type == "force" else [zero, vec])
-            loads.append(NodalLoad(name, _target_nodes(names, ld, loc), total))
+            nodes = _target_nodes(names, ld, loc)
+            loads.append(NodalLoad(name, nodes, total, follows=ld.follows))
         elif ld.type == "traction":
             fac = names.facet_set(ld.facets, (*loc, "facets"))
             loads.append(SurfaceLoad(name, fac, total=np.asarray(ld.total, float)))

@@ -43,9 +43,11 @@ class GeneratedCase:
         report: extra markdown for ``report.md``.
         summary: extra (label, text) rows for the printed summary.
         warnings: notes about the generated model (assumptions a reader must see).
-        extras: more analysis the plugin runs after the solve, as ``extras(folder, images)``
-            → ``(pictures [(file, caption)] it wrote into folder, results entries, report
-            markdown)``; e.g. the robots' stiffness map over the workspace.
+        extras: more analysis the plugin runs after the solve, as ``extras(folder, images,
+            model, solution)`` (the solved :class:`fem.model.Model` and its linear
+            :class:`fem.solve.analysis.Solution`) → ``(pictures [(file, caption)] it wrote
+            into folder, results entries, report markdown)``; e.g. the robots' stiffness
+            map over the workspace and their nonlinear step.
     """
 
     data: dict[str, Any]
@@ -54,7 +56,7 @@ class GeneratedCase:
     report: str = ""
     summary: list[tuple[str, str]] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
-    extras: Callable[[Path, bool], tuple[list[tuple[str, str]], dict[str, Any], str]] | None = None
+    extras: Callable[..., tuple[list[tuple[str, str]], dict[str, Any], str]] | None = None
 
 
 Builder = Callable[[Path, dict, dict], GeneratedCase]

@@ -196,10 +196,20 @@ class LoadSpec(Strict):
     acceleration: Vec3 | None = F(
         None, doc="gravity acceleration, mm/s² (1 g = 9810)", example=[0, 0, -9810]
     )
+    follows: bool = F(
+        False,
+        doc="nlgeom: a force or moment at a reference point that turns with the point's "
+        "rotation (a follower load, Abaqus *CLOAD, FOLLOWER); default: fixed in direction",
+    )
 
     @model_validator(mode="after")
     def _fields(self):
         t = self.type
+        if self.follows and (t not in ("force", "moment") or self.reference is None):
+            raise ValueError(
+                "follows applies to a force or moment at a reference point (whose rotation "
+                "it follows)"
+            )
         need = {
             "force": ("total",),
             "moment": ("total", "reference"),
@@ -265,7 +275,8 @@ class StepSpec(Strict):
     nlgeom: bool = F(
         False,
         doc="static step: geometrically nonlinear (total Lagrangian, St. Venant-Kirchhoff; "
-        "solids with supports and loads; loads keep their direction; Abaqus NLGEOM)",
+        "solids with supports, loads, couplings and connectors, their offsets and frames "
+        "turning; loads keep their direction; Abaqus NLGEOM)",
     )
     increments: int = F(
         5, doc="nlgeom: equal load increments (halved on divergence)", ge=1, le=1000

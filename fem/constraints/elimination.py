@@ -420,13 +420,19 @@ class ConnectorEquations:
     kind: str = "connector"  # or "support": a support on DOFs a coupling or tie holds
 
 
-def eliminate(model: Model, dm: DofMap) -> Elimination:
+def eliminate(model: Model, dm: DofMap, gaps: dict[str, np.ndarray] | None = None) -> Elimination:
     """Build ``u = T ū + g`` from the model's supports, couplings, ties and connectors.
 
     Order: supports, couplings and ties claim their slave DOFs (stage 0, resolved by
     substitution); supports on DOFs a coupling or tie claims become equations in the
     retained DOFs; then each connector's locked equations.  Supports that hold a DOF at
     the same value merge (a note); different values are a :class:`ConstraintConflict`.
+
+    Args:
+        gaps: ``{connector name: (6,)}`` its present relative motion in its local
+            components (a Newton iteration of the nonlinear step, linearised at the present
+            configuration): the locked equations become ``D u_ends = −gap`` so that the
+            increment closes the gap the last update left.  None: ``D u_ends = 0``.
     """
     from fem.constraints.ties import tie_rows
 
@@ -548,10 +554,12 @@ def eliminate(model: Model, dm: DofMap) -> Elimination:
             continue
         D = conn.relative_motion_matrix(X[c.a], X[c.b], R)[locked]  # (k, 12)
         end_dofs = np.concatenate([dm.offset[c.a] + np.arange(6), dm.offset[c.b] + np.arange(6)])
-        # Equations D [u_a; u_b] = 0 in the retained DOFs: E ū = −D g_ends.
+        # Equations D [u_a; u_b] = −gap in the retained DOFs: E ū = −D g_ends − gap.
         cols, E, on_b = columns(D, end_dofs)
         rhs = -D @ g[end_dofs]
         locked = np.asarray(locked)
+        if gaps is not None and c.name in gaps:
+            rhs = rhs - np.asarray(gaps[c.name], float)[locked]
         ind, drop, off = _redundant_rows(E, rhs)
         if drop.size and np.all(np.abs(off) <= _mismatch_tol(rhs)):
             # locked motions its ends' supports already fix (consistently): Abaqus resolves

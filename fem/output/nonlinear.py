@@ -8,8 +8,8 @@ null without ``output.tip``), ``nonlinear_difference_percent`` (100 (|δ_nl| −
 ``max_displacement_mm`` and ``max_displacement_linear_mm``, ``reaction_sum_N`` (the
 supports' reactions in the deformed state, f_int − f_ext), ``equilibrium_error``
 (forces and moments about the deformed positions, |Σ R + Σ F| / |Σ F|), ``nlgeom``
-({increments, cutbacks, iterations, final residual, history}), ``dofs``, ``timings_s``,
-``versions`` and ``warnings``.
+({increments, cutbacks, factorisations, iterations, final residual, history}), ``dofs``,
+``timings_s``, ``versions`` and ``warnings``.
 """
 
 from __future__ import annotations
@@ -33,8 +33,6 @@ def _tip(model, disp: np.ndarray, tip: str | None) -> np.ndarray | None:
 def nonlinear_results(name: str, nl: Any, lin: Any, tip: str | None, warnings: list) -> dict:
     """The ``results.json`` mapping of a nonlinear static step (see the module docstring)."""
     from fem.output.results import versions
-    from fem.solve.analysis import gravity_vector, load_vector
-    from fem.solve.nonlinear import internal_force_and_tangent
 
     model, dm = nl.model, nl.dofmap
     d_nl, d_lin = nl.displacement, np.nan_to_num(lin.displacement)
@@ -44,22 +42,24 @@ def nonlinear_results(name: str, nl: Any, lin: Any, tip: str | None, warnings: l
     if ref is None:
         k = int(np.argmax(mag_nl))
         ref = (mag_nl[k], mag_lin[k])
-    f_ext = load_vector(model, dm)
-    if model.gravity is not None:
-        f_ext = f_ext + gravity_vector(model, dm, model.gravity.acceleration)
-    f_int, _ = internal_force_and_tangent(model, dm, nl.u)
-    reac = f_int - f_ext  # the supports' reactions (zero off them at convergence)
+    f_ext = nl.f_ext  # in the deformed state (follower loads turned)
+    reac = nl.reaction  # the supports' reactions in the deformed state
     node, comp = dm.node_of_dof()
-    tr = comp < 3
+    tr, rot = comp < 3, comp >= 3
     Fn, Rn = np.zeros((dm.n_nodes, 3)), np.zeros((dm.n_nodes, 3))
     Fn[node[tr], comp[tr]] = f_ext[: node.size][tr]
     Rn[node[tr], comp[tr]] = reac[: node.size][tr]
+    Mn = np.zeros((dm.n_nodes, 3))  # applied and reaction moments at 6-DOF nodes
+    Mn[node[rot], comp[rot] - 3] = (f_ext + reac)[: node.size][rot]
     # forces and moments balance about the deformed positions (rotational equilibrium in
     # the current configuration: what a wrong large-rotation solution would break)
     x = model.points + d_nl
     L = float(np.linalg.norm(model.points.max(axis=0) - model.points.min(axis=0))) or 1.0
-    total = np.concatenate([(Fn + Rn).sum(axis=0), np.cross(x, Fn + Rn).sum(axis=0) / L])
-    applied = np.concatenate([Fn.sum(axis=0), np.cross(x, Fn).sum(axis=0) / L])
+    moment = np.cross(x, Fn + Rn).sum(axis=0) + Mn.sum(axis=0)
+    total = np.concatenate([(Fn + Rn).sum(axis=0), moment / L])
+    Ma = np.zeros((dm.n_nodes, 3))
+    Ma[node[rot], comp[rot] - 3] = f_ext[: node.size][rot]
+    applied = np.concatenate([Fn.sum(axis=0), (np.cross(x, Fn).sum(axis=0) + Ma.sum(axis=0)) / L])
     eq = float(np.linalg.norm(total) / max(np.linalg.norm(applied), 1e-300))
     R = Rn.sum(axis=0)
     last = nl.history[-1]
@@ -76,6 +76,7 @@ def nonlinear_results(name: str, nl: Any, lin: Any, tip: str | None, warnings: l
         "nlgeom": {
             "increments": len(nl.history),
             "cutbacks": nl.cutbacks,
+            "factorisations": nl.factorisations,
             "iterations": [h["iterations"] for h in nl.history],
             "final_residual": float(last["residuals"][-1]),
             "history": nl.history,

@@ -160,6 +160,13 @@ RESULT_KEYS: dict[str, tuple[str, str]] = {
         "model at the same pose: {model, frequencies_Hz, zero_modes, buckling_factors, "
         "lowest_buckling_factor, unknowns}",
     ),
+    "nonlinear": (
+        "mm, %",
+        "robot cases: the same solid model solved geometrically nonlinear (NLGEOM, loads fixed "
+        "in direction): {tip_displacement_mm, tip_displacement_linear_mm, difference_percent "
+        "(of the magnitudes), difference_vector_percent (|δ_nl − δ_lin| / |δ_lin|), "
+        "iterations, factorisations, final_residual, step}, or {skipped: why}",
+    ),
     "architecture": ("", "robot architecture of a generated case (athena1, athena2)"),
     "fidelity": ("", "idealisation of the generated model (beam, solid)"),
     "pose": ("deg, mm", "instrument pose of the structural model: psi, theta, phi, l_ins"),

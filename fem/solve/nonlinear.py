@@ -1,6 +1,6 @@
-"""Geometrically nonlinear static step for solids (issue 13, item 1 — first part).
+"""Geometrically nonlinear static step (issue 13, item 1).
 
-Total Lagrangian TET4/TET10 with the St. Venant–Kirchhoff material: the second
+Solids: total Lagrangian TET4/TET10 with the St. Venant–Kirchhoff material: the second
 Piola–Kirchhoff stress ``S = λ tr(E) I + 2μ E`` of the Green–Lagrange strain
 ``E = ½ (FᵀF − I)``, ``F = I + ∇₀u``.  This is CalculiX's law for ``*ELASTIC`` under
 ``NLGEOM`` and is adequate for large rotations with small strains (a few per cent); it
@@ -15,16 +15,48 @@ Per element, at the stiffness rule's points (reference configuration, ``n_a = �
   g_b,i g_a,j] dV + δ_ij ∫ n_a·S·n_b dV`` (material + initial stress; at u = 0 it is the
   linear stiffness).
 
-Newton–Raphson on load increments ``t = Δt, 2Δt, …, 1`` (loads fixed in direction, the
-supports' prescribed values scaled by t), with an automatic cut-back (the increment
-halved, up to ``max_cutbacks`` times) when an increment does not converge; each
-iteration's residual and increment norms are kept in the history.  Convergence:
-``‖r‖ ≤ tol ‖f‖`` and ``‖Δu‖ ≤ tol ‖u‖``.
+Couplings and connectors with finite rotations.  Every 6-DOF node (reference points)
+carries a rotation matrix Λ, updated by the spatial rotation increment of each iteration,
+``Λ ← exp(δθ) Λ`` (its rotation vector is what ``u`` holds there).  Each Newton iteration
+linearises the constraints at the present configuration, i.e. builds the linear
+elimination (:func:`fem.constraints.elimination.eliminate`) of the model moved to its
+present positions, and then restores the constraints exactly:
 
-Scope of this first part: solid parts with supports and point or surface loads (gravity
-included).  Couplings, ties, connectors, beams and shells need their finite-rotation
-forms (the rigid offset turning with the reference point; corotational beams and shells)
-and are refused with a message rather than linearised silently.
+* kinematic coupling: ``x_n = x_ref + Λ_ref (X_n − X_ref)``, ``Λ_n = Λ_ref`` — the rigid
+  offset turns with the reference point (rebuilt from the reference after each update);
+* distributing coupling: the reference point follows the nodes' best-fit rigid motion,
+  ``Λ_ref = polar(Σ w_i (x_i − c)(X_i − C)ᵀ)`` (its linearisation is the linear coupling's
+  least-squares rotation) and ``x_ref = c + Λ_ref (X_ref − C)``; its force is distributed
+  over the nodes as the linear coupling does at the present positions;
+* connector: the relative motion of b seen from a, in the frame that turns with a,
+  ``Δu = Rᵀ (x_b − x_a − Λ_a (X_b − X_a))``, ``Δθ = Rᵀ log(Λ_b Λ_aᵀ)``, ``R = Λ_a R₀`` (axis_b
+  of a universal joint turns with b); the locked components are linearised as
+  ``D δu = −gap`` (the gap the last update left), springs on the free components
+  carry ``k Δ``.  Exact for lock, hinge, cylindrical, prismatic and spherical joints; a
+  universal joint's locked rotation is measured as that component of log(Λ_b Λ_aᵀ),
+  which differs from the cross's exact condition at second order in its free rotations.
+
+The tangent holds the solids' consistent tangent, the springs' ``Dᵀ k D`` and the load
+stiffness of every kinematic coupling's rigid offsets, ``Σ_n sym(d_n p_nᵀ) − (p_n·d_n) I``
+on the reference rotation (``d_n`` the offset, ``p_n`` the node's force on the constraint);
+the distributing couplings' and connectors' second-order terms are left out, which makes
+the iteration converge linearly (not quadratically) where they matter.
+
+Newton–Raphson on load increments ``t = Δt, 2Δt, …, 1`` (loads fixed in direction, or
+turning with their reference point's rotation where a load ``follows`` it — its load
+stiffness is left out of the tangent; the supports' prescribed values scaled by t), with
+an automatic cut-back (the increment halved, up to ``max_cutbacks`` times) when an
+increment does not converge; each
+iteration's residual and increment norms are kept in the history.  Convergence:
+``‖r‖ ≤ tol ‖f‖``, ``‖Δu‖ ≤ tol ‖u‖`` and every connector gap ``≤ tol`` of the largest
+displacement.  The factorisation is kept while each iteration cuts the residual at least
+tenfold (a nearly linear model, e.g. a robot under its working load: one factorisation
+for the step), else refreshed.
+
+Scope: solids (TET4/TET10) with supports, point and surface loads, gravity, kinematic and
+distributing couplings (on all translations; rotations too on 6-DOF nodes) and
+connectors.  Beams, shells (corotational forms) and ties are refused with a message
+rather than linearised silently.
 """
 
 from __future__ import annotations
@@ -35,6 +67,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from fem.assembly import assemble_matrix, assemble_vector
+from fem.constraints import connectors as conn
 from fem.constraints.elimination import Elimination, eliminate
 from fem.dofs import DofMap
 from fem.elements import geometric, solid
@@ -44,6 +77,8 @@ from fem.solve import solvers
 from fem.solve.analysis import build_dofmap, gravity_vector, load_vector
 
 CHUNK_CELLS = 40_000
+# the tangent is factorised again when an iteration cuts the residual less than this
+REFACTOR_RATE = 0.1
 
 
 @dataclass(frozen=True)
@@ -51,11 +86,19 @@ class NonlinearSolution:
     """The converged state at t = 1.
 
     Attributes:
-        u: ``(n_dofs,)`` displacements, mm.
+        u: ``(n_dofs,)`` displacements, mm (rotation vectors, rad, on 6-DOF nodes).
         displacement: ``(n_nodes, 3)`` mm.
+        rotation: ``(n_nodes, 3, 3)`` rotation matrix of every node (identity on 3-DOF
+            nodes).
+        reaction: ``(n_dofs,)`` the supports' reactions at t = 1 (zero off the DOFs
+            supports hold), N and N·mm.
+        f_ext: ``(n_dofs,)`` the applied loads at t = 1 in the converged state (follower
+            loads turned), N and N·mm.
+        elimination: the constraints linearised at the converged configuration.
         history: one entry per accepted increment: ``{t, iterations, residuals,
-            increments}`` (relative norms per iteration).
+            increments, gaps, factorisations}`` (relative norms per iteration).
         cutbacks: how many times an increment was halved.
+        factorisations: how many tangents were factorised in all.
     """
 
     model: Model
@@ -63,36 +106,260 @@ class NonlinearSolution:
     elimination: Elimination
     u: np.ndarray
     displacement: np.ndarray
+    rotation: np.ndarray
+    reaction: np.ndarray
+    f_ext: np.ndarray
     history: list = field(default_factory=list)
     cutbacks: int = 0
+    factorisations: int = 0
 
 
 def _check_scope(model: Model) -> None:
     bad = [p.name for p in model.parts if p.kind not in ("tet4", "tet10")]
     what = []
     if bad:
-        what.append(f"beam/shell parts {bad}")
-    for name, items in (
-        ("couplings", (*model.kinematic_couplings, *model.distributing_couplings)),
-        ("connectors", model.connectors),
-        ("ties", getattr(model, "ties", ())),
-    ):
-        if items:
-            what.append(name)
+        what.append(f"beam/shell parts {bad} (their corotational forms are missing)")
+    if getattr(model, "ties", ()):
+        what.append("ties")
     if what:
         raise InputError(
-            f"nlgeom: {', '.join(what)} are not in the nonlinear step yet (their finite-"
-            "rotation forms are missing); only solids with supports and loads are",
+            f"nlgeom: {', '.join(what)} are not in the nonlinear step yet; solids with "
+            "supports, loads, couplings and connectors are",
             None,
-            "run the linear step, or model the part as solids held by supports",
+            "run the linear step, or model those parts as solids",
+        )
+    for kc in model.kinematic_couplings:
+        if not {0, 1, 2} <= set(kc.components):
+            raise InputError(
+                f"nlgeom: kinematic coupling {kc.name!r} couples only components "
+                f"{list(kc.components)}: a rigid offset that turns needs all three "
+                "translations",
+                None,
+                "couple ux, uy, uz (and the rotations), or run the linear step",
+            )
+
+
+def _rotation(theta: np.ndarray):
+    """scipy ``Rotation`` of rotation vectors ``(n, 3)`` rad (quaternions inside)."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_rotvec(np.asarray(theta, float).reshape(-1, 3))
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    """``(3, 3)`` [v]×, with [v]× w = v × w."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def _minus_identity(theta: np.ndarray) -> np.ndarray:
+    """``exp([θ]×) − I`` ``(3, 3)`` by Rodrigues, ``a [θ]× + b [θ]×²`` with
+    ``a = sin φ / φ``, ``b = 2 sin²(φ/2) / φ²``: for a small rotation its entries keep their
+    relative precision (``exp − I`` formed from the matrix would lose them to round-off
+    against the 1 on the diagonal, and a tiny load would then look nonlinear)."""
+    phi = float(np.linalg.norm(theta))
+    a = np.sinc(phi / np.pi)
+    b = 0.5 * np.sinc(phi / (2 * np.pi)) ** 2
+    S = _skew(theta)
+    return a * S + b * S @ S
+
+
+@dataclass
+class _State:
+    """Displacements ``u`` ``(n_dofs,)`` (rotation vectors, rad, at 6-DOF nodes: the total
+    rotation, composed from the increments), with the load level the supports are at."""
+
+    u: np.ndarray
+    t_supports: float = 0.0
+
+    def copy(self) -> _State:
+        return _State(self.u.copy(), self.t_supports)
+
+
+class _Kinematics:
+    """The node/DOF bookkeeping of the finite-rotation constraints of one model."""
+
+    def __init__(self, model: Model, dm: DofMap):
+        self.model, self.dm = model, dm
+        node, comp = dm.node_of_dof()
+        self.tr_dofs = np.nonzero(comp < 3)[0]
+        self.tr_node, self.tr_comp = node[self.tr_dofs], comp[self.tr_dofs]
+        self.six = np.nonzero(dm.ndof == 6)[0]
+        self.rot_dofs = dm.offset[self.six][:, None] + 3 + np.arange(3)  # (n6, 3)
+        self.followers = [ld for ld in model.loads if getattr(ld, "follows", False)]
+        for ld in self.followers:
+            if np.any(dm.ndof[np.asarray(ld.nodes, np.int64)] != 6):
+                raise InputError(
+                    f"nlgeom: load {ld.name!r} follows the rotation of its nodes, but they "
+                    "have no rotation (solid nodes)",
+                    None,
+                    "apply it at a reference point coupled to the surface, or drop follows",
+                )
+
+    def follower_loads(self, st: _State) -> np.ndarray:
+        """``(n_dofs,)`` the follower loads turned by their nodes' present rotation,
+        ``f = Λ f₀`` for the force and the moment."""
+        f = np.zeros(self.dm.n_dofs)
+        for ld in self.followers:
+            share = np.asarray(ld.total, float) / len(ld.nodes)
+            for n in np.asarray(ld.nodes, np.int64):  # loads on reference points: few
+                R = _rotation(self.theta(st, n)).as_matrix()[0]
+                o = self.dm.offset[n]
+                f[o : o + 3] += R @ share[:3]
+                f[o + 3 : o + 6] += R @ share[3:]
+        return f
+
+    def positions(self, st: _State) -> np.ndarray:
+        """``(n_nodes, 3)`` present positions."""
+        x = self.model.points.copy()
+        x[self.tr_node, self.tr_comp] += st.u[self.tr_dofs]
+        return x
+
+    def _tr(self, nodes) -> np.ndarray:
+        return self.dm.offset[np.atleast_1d(nodes)][:, None] + np.arange(3)
+
+    def theta(self, st: _State, node: int) -> np.ndarray:
+        """``(3,)`` rotation vector of a node (zero without rotational DOFs)."""
+        if self.dm.ndof[node] != 6:
+            return np.zeros(3)
+        return st.u[self.dm.offset[node] + 3 : self.dm.offset[node] + 6]
+
+    def update(self, st: _State, du: np.ndarray) -> None:
+        """Translations add; rotations compose, ``Λ ← exp(δθ) Λ`` (quaternions)."""
+        st.u[self.tr_dofs] += du[self.tr_dofs]
+        if self.six.size:
+            new = _rotation(du[self.rot_dofs]) * _rotation(st.u[self.rot_dofs])
+            st.u[self.rot_dofs] = new.as_rotvec().reshape(-1, 3)
+
+    def restore(self, st: _State) -> None:
+        """Put every coupled node back on its coupling (see the module)."""
+        X, u = self.model.points, st.u
+        for kc in self.model.kinematic_couplings:
+            nodes = np.asarray(kc.nodes, np.int64)
+            nodes = nodes[nodes != kc.reference]
+            th = self.theta(st, kc.reference)
+            # u_n = u_ref + (Λ − I)(X_n − X_ref)
+            off = (X[nodes] - X[kc.reference]) @ _minus_identity(th).T
+            u[self._tr(nodes)] = u[self._tr(kc.reference)] + off
+            if {3, 4, 5} <= set(kc.components):
+                rot = nodes[self.dm.ndof[nodes] == 6]
+                u[self.dm.offset[rot][:, None] + 3 + np.arange(3)] = th
+        for dc in self.model.distributing_couplings:
+            nodes = np.asarray(dc.nodes, np.int64)
+            w = np.asarray(dc.weights, float) / np.sum(dc.weights)
+            un = u[self._tr(nodes)]
+            C = w @ X[nodes]
+            D = X[nodes] - C
+            V = np.einsum("i,ij,ik->jk", w, un - w @ un, D)  # H = J0 + V, J0 = Σ w D Dᵀ
+            J0 = np.einsum("i,ij,ik->jk", w, D, D)
+            psi = self._polar(self.theta(st, dc.reference), J0, V)
+            ref = dc.reference
+            u[self._tr(ref)] = w @ un + _minus_identity(psi) @ (X[ref] - C)
+            u[self.dm.offset[ref] + 3 : self.dm.offset[ref] + 6] = psi
+
+    @staticmethod
+    def _polar(psi: np.ndarray, J0: np.ndarray, V: np.ndarray) -> np.ndarray:
+        """Rotation vector ψ of the polar rotation of ``H = J0 + V`` (``J0`` symmetric),
+        the rotation with ``exp(ψ)ᵀ H`` symmetric, by Newton from ``psi``.  The skew part
+        is formed as ``(Rᵀ − I) J0 + Rᵀ V`` (J0's own is zero), so that ψ keeps its
+        relative precision when it is small."""
+        for _ in range(20):
+            Rt_I = _minus_identity(-psi)
+            M = Rt_I @ J0 + (np.eye(3) + Rt_I) @ V
+            g = 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
+            Mf = J0 + M
+            Jg = 0.5 * (np.trace(Mf) * np.eye(3) - 0.5 * (Mf + Mf.T))
+            d = np.linalg.solve(Jg, g)
+            psi = (_rotation(psi) * _rotation(d)).as_rotvec()[0]  # R ← R exp(d)
+            if np.linalg.norm(d) <= 1e-15 * max(np.linalg.norm(psi), 1e-300):
+                break
+        return psi
+
+    def present_model(self, st: _State, t: float) -> tuple[Model, dict[str, np.ndarray]]:
+        """The model moved to the present configuration (positions, connector frames,
+        the supports' remaining increments to level ``t``) and every connector's gap."""
+        import dataclasses
+
+        m = self.model
+        x = self.positions(st)
+        sups = tuple(
+            dataclasses.replace(s, values=tuple((t - st.t_supports) * np.asarray(s.values)))
+            for s in m.supports
+        )
+        conns, gaps = [], {}
+        X = m.points
+        for c in m.connectors:
+            ta, tb = self.theta(st, c.a), self.theta(st, c.b)
+            axis = np.asarray(c.axis, float) + _minus_identity(ta) @ np.asarray(c.axis, float)
+            axis_b = None
+            if c.axis_b is not None:
+                axis_b = np.asarray(c.axis_b, float)
+                axis_b = axis_b + _minus_identity(tb) @ axis_b
+            cc = dataclasses.replace(c, axis=axis, axis_b=axis_b)
+            conns.append(cc)
+            R = conn.connector_frame(axis, axis_b, f"connector {c.name!r}")
+            # Δu = Rᵀ (x_b − x_a − Λ_a (X_b − X_a)), Δθ = Rᵀ log(Λ_b Λ_aᵀ)
+            ua, ub = st.u[self._tr(c.a)][0], st.u[self._tr(c.b)][0]
+            du = R.T @ (ub - ua - _minus_identity(ta) @ (X[c.b] - X[c.a]))
+            rel = (_rotation(tb) * _rotation(ta).inv()).as_rotvec()[0]
+            gaps[c.name] = np.concatenate([du, R.T @ rel])
+        present = dataclasses.replace(m, points=x, supports=sups, connectors=tuple(conns))
+        return present, gaps
+
+    def springs(
+        self, present: Model, gaps: dict[str, np.ndarray]
+    ) -> tuple[np.ndarray, sp.csr_matrix | None]:
+        """Internal force ``(n_dofs,)`` and tangent of the connectors' springs."""
+        f = np.zeros(self.dm.n_dofs)
+        rows, cols, vals = [], [], []
+        for name, Ds, k, ends in conn.spring_terms(
+            present.connectors, present.points, self.dm.offset
+        ):
+            c = next(c for c in present.connectors if c.name == name)
+            _, sprung = conn.components(c.type, c.stiffness)
+            f[ends] += Ds.T @ (k * gaps[name][sprung])
+            ke = Ds.T @ (k[:, None] * Ds)
+            rows.append(np.repeat(ends, ends.size))
+            cols.append(np.tile(ends, ends.size))
+            vals.append(ke.ravel())
+        if not rows:
+            return f, None
+        n = self.dm.n_dofs
+        K = sp.csr_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+        )
+        return f, K
+
+    def offset_stiffness(self, st: _State, r: np.ndarray) -> sp.csr_matrix | None:
+        """Load stiffness of the kinematic couplings' rigid offsets on the reference
+        rotation: ``Σ_n sym(d_n p_nᵀ) − (p_n·d_n) I`` with ``p_n = −r_n`` the force node n
+        puts on the constraint (see the module)."""
+        if not self.model.kinematic_couplings:
+            return None
+        x = self.positions(st)
+        rows, cols, vals = [], [], []
+        for kc in self.model.kinematic_couplings:
+            nodes = np.asarray(kc.nodes, np.int64)
+            nodes = nodes[nodes != kc.reference]
+            d = x[nodes] - x[kc.reference]
+            pn = -r[self.dm.offset[nodes][:, None] + np.arange(3)]
+            A = np.einsum("ni,nj->ij", d, pn)
+            G = 0.5 * (A + A.T) - np.trace(A) * np.eye(3)
+            rd = self.dm.offset[kc.reference] + 3 + np.arange(3)
+            rows.append(np.repeat(rd, 3))
+            cols.append(np.tile(rd, 3))
+            vals.append(G.ravel())
+        n = self.dm.n_dofs
+        return sp.csr_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
         )
 
 
 def internal_force_and_tangent(
-    model: Model, dm: DofMap, u: np.ndarray
-) -> tuple[np.ndarray, sp.csr_matrix]:
+    model: Model, dm: DofMap, u: np.ndarray, tangent: bool = True
+) -> tuple[np.ndarray, sp.csr_matrix | None]:
     """``f_int`` ``(n_dofs,)`` N and the consistent tangent ``(n_dofs, n_dofs)`` N/mm at
-    displacement ``u`` ``(n_dofs,)`` (see the module docstring)."""
+    displacement ``u`` ``(n_dofs,)`` (see the module docstring); ``tangent=False``: the
+    force alone (None for the tangent: an iteration that keeps its factorisation)."""
     f = np.zeros(dm.n_dofs)
     K = sp.csr_matrix((dm.n_dofs, dm.n_dofs))
     for part in model.parts:
@@ -111,6 +378,8 @@ def internal_force_and_tangent(
             P = F @ S  # first Piola–Kirchhoff
             fe = np.einsum("eqiJ,eqaJ,eq->eai", P, n, geo.dV)
             f += assemble_vector(fe.reshape(cells.shape[0], -1), dofs, dm.n_dofs)
+            if not tangent:
+                continue
             g = np.einsum("eqiJ,eqaJ->eqai", F, n)  # F n_a
             gw = g * geo.dV[:, :, None, None]
             A = np.einsum("eqai,eqbj->eaibj", gw, g)
@@ -121,7 +390,7 @@ def internal_force_and_tangent(
             nn = 3 * cells.shape[1]
             ke = km.reshape(-1, nn, nn) + geometric.solid_geometric_stiffness(geo, S)
             K = K + assemble_matrix(ke, dofs, dm.n_dofs)
-    return f, sp.csr_matrix(K)
+    return f, (sp.csr_matrix(K) if tangent else None)
 
 
 def solve_nonlinear(
@@ -131,7 +400,7 @@ def solve_nonlinear(
     max_iterations: int = 25,
     max_cutbacks: int = 5,
 ) -> NonlinearSolution:
-    """Total Lagrangian Newton–Raphson for ``model`` under its loads (see the module).
+    """Newton–Raphson for ``model`` under its loads, in load increments (see the module).
 
     Raises:
         InputError: what the step cannot model yet.
@@ -139,41 +408,77 @@ def solve_nonlinear(
     """
     _check_scope(model)
     dm = build_dofmap(model)
-    el = eliminate(model, dm)
-    f_ext = load_vector(model, dm)
+    kin = _Kinematics(model, dm)
+    fixed = [ld for ld in model.loads if not getattr(ld, "follows", False)]
+    f_ext = load_vector(model, dm, fixed)  # + the follower loads, turned, per iteration
     if model.gravity is not None:
         f_ext = f_ext + gravity_vector(model, dm, model.gravity.acceleration)
-    T = el.T
-    z = np.zeros(T.shape[1])
-    t, dt, cutbacks, history = 0.0, 1.0 / increments, 0, []
+    state = _State(np.zeros(dm.n_dofs))
+    t, dt, cutbacks, history, n_fact = 0.0, 1.0 / increments, 0, [], 0
+    el = None
+    locked_of = {
+        c.name: conn.components(c.type, c.stiffness, f"connector {c.name!r}")[0]
+        for c in model.connectors
+    }
+
+    def locked_gaps(gaps):  # the constraint violations (free and sprung parts are motion)
+        return ((g, locked_of[n]) for n, g in gaps.items() if locked_of[n])
+
     while t < 1.0 - 1e-12:
         step = min(dt, 1.0 - t)
         t_new = t + step
-        z_try, ok, its = z.copy(), False, {"t": t_new, "residuals": [], "increments": []}
+        st, ok = state.copy(), False
+        its = {"t": t_new, "residuals": [], "increments": [], "gaps": [], "factorisations": 0}
+        fac, retained, last_r = None, None, None
         for _ in range(max_iterations):
-            u = T @ z_try + t_new * el.g
-            f_int, K = internal_force_and_tangent(model, dm, u)
-            r = T.T @ (t_new * f_ext - f_int)
-            fn = max(np.linalg.norm(T.T @ (t_new * f_ext)), 1e-300)
-            Kr = (T.T @ K @ T).tocsr()
-            try:
-                fac = solvers.factorize(Kr, "superlu" if Kr.shape[0] < 20_000 else "pardiso")
-                dz = fac.solve(r)
-            except SolverError:  # an indefinite tangent (past a limit point): cut back
-                its["residuals"].append(float("inf"))
-                break
-            z_try = z_try + dz
-            rel_r = float(np.linalg.norm(r) / fn)
-            rel_u = float(np.linalg.norm(dz) / max(np.linalg.norm(z_try), 1e-300))
+            present, gaps = kin.present_model(st, t_new)
+            el = eliminate(present, dm, gaps)
+            f_spr, K_spr = kin.springs(present, gaps)
+            T = el.T
+            f_int, _ = internal_force_and_tangent(model, dm, st.u, tangent=False)
+            f_now = t_new * (f_ext + kin.follower_loads(st))
+            r = f_now - f_int - f_spr
+            rr = T.T @ r
+            fn = max(np.linalg.norm(T.T @ f_now), 1e-300)
+            rel_r = float(np.linalg.norm(rr) / fn)
+            slow = last_r is not None and rel_r > REFACTOR_RATE * last_r
+            if fac is None or slow or not np.array_equal(retained, el.retained):
+                _, K = internal_force_and_tangent(model, dm, st.u)
+                for extra in (K_spr, kin.offset_stiffness(st, r)):
+                    if extra is not None:
+                        K = K + extra
+                Kr = (T.T @ K @ T).tocsr()
+                Kr = 0.5 * (Kr + Kr.T)  # the offset stiffness is symmetrised already
+                fac = None  # one factor in memory at a time
+                try:
+                    method = "superlu" if Kr.shape[0] < 20_000 else "pardiso"
+                    fac = solvers.factorize(Kr, method)
+                except SolverError:  # an indefinite tangent (past a limit point): cut back
+                    its["residuals"].append(float("inf"))
+                    break
+                retained = el.retained
+                its["factorisations"] += 1
+            last_r = rel_r
+            dz = fac.solve(rr)
+            du = T @ dz + el.g
+            kin.update(st, du)
+            st.t_supports = t_new
+            kin.restore(st)
+            umax = max(float(np.abs(st.u).max()), 1e-300)
+            rel_u = float(np.linalg.norm(du) / max(np.linalg.norm(st.u), 1e-300))
+            gap = max((float(np.abs(g[lk]).max()) for g, lk in locked_gaps(gaps)), default=0.0)
+            gap /= umax
             its["residuals"].append(rel_r)
             its["increments"].append(rel_u)
+            its["gaps"].append(gap)
             if not np.isfinite(rel_u):
                 break
-            if rel_r <= tol and rel_u <= tol:
+            if rel_r <= tol and rel_u <= tol and gap <= tol:
                 ok = True
                 break
+        n_fact += its["factorisations"]
         if ok:
-            z, t = z_try, t_new
+            state, t = st, t_new
             its["iterations"] = len(its["residuals"])
             history.append(its)
             continue
@@ -184,8 +489,18 @@ def solve_nonlinear(
                 "may exceed a limit point (buckling, snap-through)"
             )
         dt, cutbacks = step / 2, cutbacks + 1
-    u = T @ z + el.g
-    node, comp = dm.node_of_dof()
-    disp = np.zeros((dm.n_nodes, 3))
-    disp[node[comp < 3], comp[comp < 3]] = u[: node.size][comp < 3]
-    return NonlinearSolution(model, dm, el, u, disp, history, cutbacks)
+    # the constraints and the reactions at the converged state
+    present, gaps = kin.present_model(state, 1.0)
+    el = eliminate(present, dm, gaps)
+    f_int, _ = internal_force_and_tangent(model, dm, state.u)
+    # the supports' reactions from the constraints' multipliers (through connectors and
+    # couplings too), of the full residual r = f_int − f_ext at the converged state
+    f_ext = f_ext + kin.follower_loads(state)
+    reaction = el.reactions(f_int + kin.springs(present, gaps)[0] - f_ext)
+    disp = kin.positions(state) - model.points
+    rot = np.broadcast_to(np.eye(3), (dm.n_nodes, 3, 3)).copy()
+    if kin.six.size:
+        rot[kin.six] = _rotation(state.u[kin.rot_dofs]).as_matrix()
+    return NonlinearSolution(
+        model, dm, el, state.u, disp, rot, reaction, f_ext, history, cutbacks, n_fact
+    )
