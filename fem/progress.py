@@ -21,6 +21,11 @@ class Timer:
         self.stream = stream
         self.tick_s = tick_s
         self._t0 = time.perf_counter()
+        self._on_start: dict[str, list] = {}
+
+    def on_stage(self, name: str, action) -> None:
+        """Call ``action()`` once, as the next stage called ``name`` starts."""
+        self._on_start.setdefault(name, []).append(action)
 
     def say(self, text: str) -> None:
         if self.stream is not None:
@@ -32,6 +37,8 @@ class Timer:
 
     @contextmanager
     def stage(self, name: str, detail: str = ""):
+        for action in self._on_start.pop(name, ()):
+            action()
         start = time.perf_counter()
         self.say(f"{name}{': ' + detail if detail else ''} ...")
         done = threading.Event()

@@ -255,3 +255,27 @@ def test_optional_unit_loads_are_dropped_on_pmg_and_kept_after_a_fallback(monkey
     assert fell.solver["method"] == "pardiso"
     scale = np.abs(ref.unit_responses).max()
     assert np.abs(fell.unit_responses - ref.unit_responses).max() < 1e-10 * scale
+
+
+def test_amg_near_null_space_is_the_reduced_rigid_motion():
+    """A rigid motion satisfies every coupling and connector equation, so its reduced
+    coordinates reproduce it exactly through T on every DOF the root support does not hold
+    (reference: the six rigid motions built on the full mesh, round-off 1e-12).  Tᵀ B,
+    the former near-null space, does not: at the tip's reference point it is the sum over
+    the coupled face."""
+    from fem.solve.analysis import reduced_rigid_modes, rigid_body_modes
+
+    model = constrained_bar()
+    dm = build_dofmap(model)
+    el = eliminate(model, dm)
+    B = rigid_body_modes(dm, model.points)
+    free = np.ones(dm.n_dofs, bool)
+    free[el.slaves[el.owner == el.names.index("root")]] = False
+    scale = np.abs(B).max()
+    Br = reduced_rigid_modes(dm, el, model.points)
+    assert np.abs((el.T @ Br - B)[free]).max() < 1e-12 * scale
+    assert np.abs((el.T @ (el.T.T @ B) - B)[free]).max() > 0.1 * scale
+    # and AMG-CG with it solves the constrained bar to the direct answer
+    ref = analyse(model, solver="pardiso")
+    sol = analyse(model, solver="amg")
+    assert np.abs(sol.displacement - ref.displacement).max() < 1e-7 * np.abs(ref.displacement).max()

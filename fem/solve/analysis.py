@@ -264,6 +264,19 @@ def rigid_body_modes(dm: DofMap, X: np.ndarray) -> np.ndarray:
     return B
 
 
+def reduced_rigid_modes(dm: DofMap, el: Elimination, X: np.ndarray) -> np.ndarray:
+    """``(n_retained, 6)`` the rigid-body modes in the reduced unknowns (AMG's near-null
+    space after constraint elimination).
+
+    A rigid motion satisfies every coupling and connector equation, so its values at the
+    retained DOFs already are its reduced coordinates: ``T B[retained] = B`` on every DOF a
+    support does not hold (couplings, beams' and reference points' rotations included).
+    ``Tᵀ B`` is not: at a coupling's reference point it sums the rigid motion over the
+    coupled nodes.
+    """
+    return rigid_body_modes(dm, X)[el.retained]
+
+
 def analyse(
     model: Model,
     solver: str = "auto",
@@ -319,7 +332,7 @@ def analyse(
         order = ["pardiso", "mixed", "amg"]
         tries = order[order.index(method) :] if solver == "auto" and method in order else [method]
         for i, m in enumerate(tries):
-            B = el.T.T @ rigid_body_modes(dm, model.points) if m == "amg" else None
+            B = reduced_rigid_modes(dm, el, model.points) if m == "amg" else None
             try:
                 fac = solvers.factorize(Kr, m, near_null=B, rtol=rtol, coarse=P)
                 break

@@ -45,7 +45,7 @@ from fem.errors import InputError, MechanismError, SolverError
 from fem.model import Model
 from fem.progress import Timer, null_timer
 from fem.solve import mechanism, solvers
-from fem.solve.analysis import assemble, build_dofmap, reduce_matrix, rigid_body_modes
+from fem.solve.analysis import assemble, build_dofmap, reduce_matrix, reduced_rigid_modes
 
 #: ``σ = −FREE_SHIFT · median(Kr_ii / Mr_ii)`` for models with zero modes.  The median
 #: diagonal ratio is a typical element frequency², far above the lowest modes, so
@@ -266,7 +266,7 @@ def _shift_and_factor(model, dm, el, K, Kr, Mr, D, solver, shift, rtol):
         diagnosis = str(exc)
     B = None  # AMG wants the rigid-body modes as near-null space, as in statics
     if solvers.choose(Kr, solver) == "amg":
-        B = el.T.T @ rigid_body_modes(dm, model.points)
+        B = reduced_rigid_modes(dm, el, model.points)
     if shift is not None:
         return float(shift), _factor(Kr - shift * Mr, solver, rtol, B, shift > 0), diagnosis
     if diagnosis is None:
