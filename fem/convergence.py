@@ -8,13 +8,19 @@
 
 Each value of the mesh-size parameter (a dotted ``--set`` path) is one run of
 :func:`fem.run.run`.  The stiffness K (from the tip force alone when the run gives it,
-else eq. 11's) is fitted by Richardson extrapolation on the three finest levels with a
-characteristic element size h = (volume / elements)^(1/3) ∝ DOFs^(-1/3), which does not
-assume a constant refinement ratio:
+else eq. 11's) is fitted by Richardson extrapolation on the three finest levels.  The
+element size h is the parameter itself (relative to the finest level): every mesh size of
+a level is that value times one size field, so h scales exactly with it, and the fit
+does not assume a constant refinement ratio:
 
     K(h) = K∞ + C h^p,   (K1 − K2) / (K2 − K3) = (h1^p − h2^p) / (h2^p − h3^p)  → p, C, K∞,
 
-so the remaining discretisation error of a level is |K − K∞| / |K∞|.  Per part the von
+so the remaining discretisation error of a level is |K − K∞| / |K∞|.  The mean element
+size (volume / elements)^(1/3) is recorded beside it (``relative_element_size``, with its
+own fit ``richardson_by_element_size``) but is not the measure: on thin-walled bodies,
+meshed with about one element through a wall at every level, the element count grows
+like h^-2, not h^-3 (ATHENA-1: 1.2-1.5x per 1.19x step), and that measure then
+understates the refinement.  Per part the von
 Mises peak is classified by its log-log rate against h (:func:`classify_peak`):
 *converging* when the rate falls and the last change is small, *grows with refinement*
 when it keeps rising at least like h^-0.2 — the signature of a re-entrant corner (a stress
@@ -38,6 +44,14 @@ from fem.errors import InputError, SolverError
 from fem.output import jsonio
 
 
+# The slowest rate at which a stiffness (an energy) converges on a refined mesh of
+# quadratic elements: h^(2λ) at a singular edge, λ = 0.5 at a crack, 0.5445 at a 90°
+# re-entrant edge (Williams 1952; Strang & Fix, ch. 8).  An observed order well below it
+# (margin 0.2) means the levels are not yet in the asymptotic range, and K∞ from them is
+# not an estimate of anything.
+MIN_ORDER = 0.8
+
+
 def richardson(h: np.ndarray, k: np.ndarray) -> dict[str, float]:
     """Order p, limit K∞ and constant C of K = K∞ + C h^p through three points.
 
@@ -46,7 +60,8 @@ def richardson(h: np.ndarray, k: np.ndarray) -> dict[str, float]:
         k: ``(3,)`` the quantity at those sizes.
 
     Raises:
-        ValueError: the three values are not monotone (no asymptotic range yet).
+        ValueError: the three values are not monotone, or their order is below
+            :data:`MIN_ORDER` (no asymptotic range yet).
     """
     h, k = np.asarray(h, float), np.asarray(k, float)
     d12, d23 = k[0] - k[1], k[1] - k[2]
@@ -65,6 +80,11 @@ def richardson(h: np.ndarray, k: np.ndarray) -> dict[str, float]:
         raise ValueError(
             "not in the asymptotic range: no order p in (0, 20] fits the changes"
         ) from None
+    if p < MIN_ORDER:
+        raise ValueError(
+            f"not in the asymptotic range: the observed order {p:.2f} is below "
+            f"{MIN_ORDER} (a stiffness converges at least like h^1 on quadratic elements)"
+        )
     C = d23 / (h[1] ** p - h[2] ** p)
     k_inf = k[2] - C * h[2] ** p
     return {"order": float(p), "limit": float(k_inf), "C": float(C)}
@@ -158,10 +178,10 @@ def study(
                     f"({levels[-1]['wall_s']:.1f} s)",
                     file=sys.stderr,
                 )
-    h = np.array([lv.pop("_size") for lv in levels])
-    h = h / h[-1]  # relative element size, finest = 1
-    for lv, hh in zip(levels, h, strict=True):
-        lv["relative_size"] = float(hh)
+    he = np.array([lv.pop("_size") for lv in levels])
+    for lv, hh, hv in zip(levels, he / he[-1], np.asarray(values) / values[-1], strict=True):
+        lv["relative_size"] = float(hv)  # the size field's scale: the refinement itself
+        lv["relative_element_size"] = float(hh)
     return summarise(
         {"case": str(case), "parameter": param, "overrides": list(overrides or [])}, levels
     )
@@ -185,6 +205,12 @@ def summarise(head: dict[str, Any], levels: list[dict[str, Any]]) -> dict[str, A
         out["richardson"] = rich
     except ValueError as exc:
         out["richardson"] = {"error": str(exc)}
+    if all("relative_element_size" in lv for lv in levels):  # for the record (see the module)
+        he = np.array([lv["relative_element_size"] for lv in levels])
+        try:
+            out["richardson_by_element_size"] = richardson(he[-3:], K[-3:])
+        except ValueError as exc:
+            out["richardson_by_element_size"] = {"error": str(exc)}
     if all("compliance_mm" in lv for lv in levels[-2:]) and len(levels) >= 2:
         a, b = levels[-2]["compliance_mm"], levels[-1]["compliance_mm"]
         change = {k: b[k] - a.get(k, 0.0) for k in b}
@@ -220,7 +246,7 @@ def plot(res: dict[str, Any], path: Path) -> None:
         ax.axhline(r["limit"], color="grey", lw=0.8)
         ax.annotate(f"K∞ = {r['limit']:.5g} N/mm", (0.02, r["limit"]), fontsize=9)
     ax.set(
-        xlabel="relative element size h (finest = 1)",
+        xlabel=f"relative element size h = {res['parameter']} / finest value",
         ylabel="K [N/mm]",
         title=f"mesh convergence: {Path(res['case']).name} ({res['parameter']})",
     )

@@ -29,6 +29,11 @@ def test_richardson_recovers_limit_and_order_with_uneven_ratios(p):
 def test_richardson_refuses_a_pre_asymptotic_sequence():
     with pytest.raises(ValueError, match="asymptotic"):
         richardson(np.array([2.0, 1.5, 1.0]), np.array([1.0, 1.1, 1.3]))  # growing changes
+    # changes that barely fall (ATHENA-1's levels 1, 0.84, 0.71 of 2026-12-19: 3.0 then
+    # 2.7 N/mm) fit p = 0.31: below any rate a stiffness converges at, so no estimate
+    h = np.array([1.0, 0.84, 0.71])
+    with pytest.raises(ValueError, match="order 0.3"):
+        richardson(h, 900.0 + 50.0 * h**0.31)
 
 
 def test_peak_classification():
@@ -57,7 +62,9 @@ def test_cantilever_study_converges_to_beam_theory(tmp_path, capsys):
         shutil.copy(src / f, tmp_path / f)
     case = tmp_path / "cantilever.yaml"
     out = tmp_path / "study"
-    args = [str(case), "--param", "mesh.size", "--values", "6", "4", "2.8", "--out", str(out)]
+    # 4 mm and finer: at 6 mm the 10 mm block is two elements across and gmsh does not
+    # scale the mesh with the parameter any more (not a member of the similar family)
+    args = [str(case), "--param", "mesh.size", "--values", "4", "2.8", "2", "--out", str(out)]
     assert main(args) == 0
     res = json.loads((out / "results.json").read_text())
     K = [lv["K_N_per_mm"] for lv in res["levels"]]
@@ -74,4 +81,5 @@ def test_cantilever_study_converges_to_beam_theory(tmp_path, capsys):
     # load at every level, so its change at the last refinement is the change of F/K
     ((name, change),) = res["compliance_change_mm"].items()
     assert name == "part beam"
-    assert change == pytest.approx(100 / K[2] - 100 / K[1], rel=1e-6)
+    # (each level's budget closes on its δ to < 1e-6, asserted below: so the change to 2e-6 δ)
+    assert change == pytest.approx(100 / K[2] - 100 / K[1], abs=2e-6 * 100 / K[2])
