@@ -43,7 +43,6 @@ from scipy.optimize import brentq
 from fem.errors import InputError, SolverError
 from fem.output import jsonio
 
-
 # The slowest rate at which a stiffness (an energy) converges on a refined mesh of
 # quadratic elements: h^(2λ) at a singular edge, λ = 0.5 at a crack, 0.5445 at a 90°
 # re-entrant edge (Williams 1952; Strang & Fix, ch. 8).  An observed order well below it

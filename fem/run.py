@@ -108,14 +108,14 @@ def summary_table(res: dict) -> str:
     if nl and "difference_percent" in nl:
         rows.append(
             (
-                "nonlinear step (NLGEOM)",
+                "nonlinear step (beam model)",
                 f"tip {np.linalg.norm(nl['tip_displacement_mm']):.6g} mm, "
                 f"{nl['difference_percent']:+.3g} % from the linear step "
                 f"({nl['difference_vector_percent']:.3g} % as a vector)",
             )
         )
     elif nl:
-        rows.append(("nonlinear step (NLGEOM)", f"not run: {nl['skipped']}"))
+        rows.append(("nonlinear step (beam model)", f"not run: {nl['skipped']}"))
     if "compliance_budget" in res:
         b = res["compliance_budget"]
         top = sorted([*b["parts"].items(), *b["joints"].items()], key=lambda kv: -kv[1]["share"])[

@@ -83,18 +83,22 @@ def dynamics_markdown(d: dict[str, Any], label: str) -> str:
 
 def extras_with_dynamics(case, label: str, inner=None):
     """``extras(folder, images, model, solution)`` that runs ``inner`` (the stiffness map,
-    or None), then :func:`dynamics` and, on the solved model, the nonlinear step
+    or None), then :func:`dynamics` and the nonlinear step on the same beam model
     (:mod:`geometry.robot_nonlinear`); returns (pictures, results entries, Markdown)."""
 
     def extras(folder: Path, images: bool, model=None, solution=None):
+        from fem.solve.analysis import analyse
         from geometry.robot_nonlinear import nonlinear_markdown, nonlinear_tip
 
         pics, more, md = inner(folder, images) if inner is not None else ([], {}, "")
         d = dynamics(case)
         more, md = {**more, **d}, md + dynamics_markdown(d["dynamics"], label)
-        if model is not None and solution is not None:
-            n = nonlinear_tip(model, solution, "tip")
-            more, md = {**more, **n}, md + nonlinear_markdown(n["nonlinear"], label)
+        # the nonlinear step on the same beam model (linear and nonlinear side by side):
+        # on the solid model it does not converge yet (issue 13)
+        beams = beam_model_at_pose(case)
+        n = nonlinear_tip(beams, analyse(beams, "auto", recover_stresses=False), "tip")
+        n["nonlinear"]["model"] = d["dynamics"]["model"]
+        more, md = {**more, **n}, md + nonlinear_markdown(n["nonlinear"], label)
         return pics, more, md
 
     return extras

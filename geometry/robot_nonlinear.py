@@ -1,17 +1,19 @@
 """The robots' geometrically nonlinear tip displacement beside the linear one (issue 13,
 item 4).
 
-The paper ran "a static nonlinear step" in Abaqus; the main job's step is linear.  After
-the linear solve the same solid model (the same mesh, couplings and connectors) is solved
-again by :func:`fem.solve.nonlinear.solve_nonlinear`: total Lagrangian solids, the
-couplings' rigid offsets and the connectors' frames turning with their reference points,
+The paper ran "a static nonlinear step" in Abaqus; the main job's step is linear.  The
+robot's beam-fidelity model at the same pose (the one its frequencies come from,
+:mod:`geometry.robot_dynamics`) is solved linear and geometrically nonlinear by
+:func:`fem.solve.nonlinear.solve_nonlinear`: corotational beams, the couplings' rigid
+offsets and the connectors' frames turning with their reference points,
 the load (30 N along the instrument and gravity) fixed in direction.  The difference
 says whether the linear step the table reports is adequate for the robot under its
 working load.  One load increment: at a working load the tangent of the undeformed
 robot serves every iteration (one factorisation; see the solver's module).
 
-A model the nonlinear step cannot take (beam or shell bodies: their corotational form is
-missing) gets the reason instead of a number.
+A model the nonlinear step cannot take (shell bodies: their corotational form is missing)
+gets the reason instead of a number.  On the solid model (540k unknowns) the iteration
+does not converge yet: its second residual is 465 times the load (issue 13, open).
 """
 
 from __future__ import annotations
@@ -29,7 +31,8 @@ def nonlinear_tip(model, linear, tip: str) -> dict[str, Any]:
 
     Args:
         model: the solved :class:`fem.model.Model`; linear: its linear
-            :class:`fem.solve.analysis.Solution`; tip: the tip's reference point name.
+            :class:`fem.solve.analysis.Solution`; tip: ``output.tip`` (a reference point
+            or a node set).
     """
     from fem.solve.nonlinear import solve_nonlinear
 
@@ -37,8 +40,11 @@ def nonlinear_tip(model, linear, tip: str) -> dict[str, Any]:
         nl = solve_nonlinear(model, increments=1, tol=1e-8)
     except (InputError, SolverError) as exc:
         return {"nonlinear": {"skipped": str(exc)}}
-    rp = model.reference_points[tip]
-    d_nl, d_lin = nl.displacement[rp], linear.displacement[rp]
+    from fem.output.results import tip_nodes
+
+    nodes = tip_nodes(model, tip)  # the tip's reference point (solid) or node (beam)
+    d_nl = nl.displacement[nodes].mean(axis=0)
+    d_lin = linear.displacement[nodes].mean(axis=0)
     m_nl, m_lin = float(np.linalg.norm(d_nl)), float(np.linalg.norm(d_lin))
     last = nl.history[-1]
     return {
@@ -64,9 +70,9 @@ def nonlinear_markdown(d: dict[str, Any], label: str) -> str:
     a, b = np.array(d["tip_displacement_mm"]), np.array(d["tip_displacement_linear_mm"])
     return (
         f"\n## Nonlinear static step ({label})\n\n"
-        "The same solid model under the same load, geometrically nonlinear (NLGEOM: "
-        "finite rotations of the solids, of the couplings' offsets and of the connectors' "
-        f"frames; {d['iterations']} Newton iterations on {d['factorisations']} "
+        f"From {d.get('model', 'the model')}, under the same load, linear and geometrically "
+        "nonlinear (NLGEOM: corotational beams, the couplings' offsets and the connectors' "
+        f"frames turning; {d['iterations']} Newton iterations on {d['factorisations']} "
         f"factorisation(s), residual {d['final_residual']:.1e}). Tip displacement "
         f"**{np.linalg.norm(a):.6g} mm** against the linear step's {np.linalg.norm(b):.6g} "
         f"mm: **{d['difference_percent']:+.3g} %** in magnitude, "

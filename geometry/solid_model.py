@@ -1432,22 +1432,36 @@ def _meshed(dim: int, tag: int) -> bool:
 
 
 def _inverted(tag: int) -> int:
-    """Number of elements of volume ``tag`` whose Jacobian determinant is not positive."""
+    """Number of elements of volume ``tag`` that are inverted: gmsh's Jacobian determinant
+    not positive somewhere, or the straight tetrahedron of the corners turned inside out
+    (the engine's mesh check, :func:`fem.mesh.checks.tet_measures`, refuses those: a
+    curved TET10 can pass gmsh's test with its corners inverted, ATHENA-2's holder at
+    size factor 1.19)."""
     import gmsh
 
-    _, etags, _ = gmsh.model.mesh.getElements(3, tag)
+    from fem.mesh.checks import tet_measures
+
+    _, etags, enodes = gmsh.model.mesh.getElements(3, tag)
     if not len(etags):
         return 0
-    q = gmsh.model.mesh.getElementQualities(etags[0], "minDetJac")
-    return int(np.count_nonzero(np.asarray(q) <= 0.0))
+    q = np.asarray(gmsh.model.mesh.getElementQualities(etags[0], "minDetJac"))
+    nodes, coords, _ = gmsh.model.mesh.getNodes(3, tag, includeBoundary=True)
+    pos = np.empty(int(nodes.max()) + 1, np.int64)
+    pos[nodes] = np.arange(nodes.size)
+    npe = len(enodes[0]) // len(etags[0])
+    cells = pos[np.asarray(enodes[0], np.int64).reshape(-1, npe)]
+    volume, _ = tet_measures(np.asarray(coords).reshape(-1, 3), cells)
+    return int(np.count_nonzero((q <= 0.0) | (volume <= 0.0)))
 
 
 class BodyMeshError(RuntimeError):
-    """gmsh could not mesh one body (``body``)."""
+    """gmsh could not mesh one body (``body``); ``inverted``: it meshed, but left inverted
+    TET10 that its optimiser could not untangle."""
 
-    def __init__(self, body: str, message: str) -> None:
+    def __init__(self, body: str, message: str, inverted: bool = False) -> None:
         super().__init__(message)
         self.body = body
+        self.inverted = inverted
 
 
 def _generate(vols: dict[str, list[int]]) -> None:
@@ -1507,7 +1521,15 @@ def _generate(vols: dict[str, list[int]]) -> None:
             _logged(lambda bad=bad: mesh.optimize("HighOrder", dimTags=[(3, t) for t in bad]))
             n = sum(_inverted(t) for t in bad)
             if n:
-                raise BodyMeshError(bn, f"{n} TET10 of body {bn!r} stay inverted after optimising")
+                raise BodyMeshError(
+                    bn, f"{n} TET10 of body {bn!r} stay inverted after optimising", inverted=True
+                )
+
+
+# a body left with inverted TET10 is meshed again this much finer (a different mesh of
+# the same geometry), at most RETRIES times
+RETRY_SIZE = 0.93
+RETRIES = 3
 
 
 def mesh_solids(
@@ -1515,11 +1537,14 @@ def mesh_solids(
     lay: SolidLayout,
     par: SolidParams = DEFAULTS,
     fillets: dict[str, dict[str, float]] | None = None,
+    notes: list[str] | None = None,
 ) -> MeshData:
     """TET10 mesh of every body (one cell set each), one meshing thread (deterministic).
 
     ``fillets`` receives what :func:`build_occ` says of them; a body whose fillets gmsh
-    cannot mesh is meshed without them (reported with radius 0).
+    cannot mesh is meshed without them (reported with radius 0).  A body without fillets
+    that gmsh leaves with inverted TET10 is meshed again at :data:`RETRY_SIZE` of its
+    element size (up to :data:`RETRIES` times); ``notes`` receives a line for each.
 
     Element size: ``lay.sizes[body]`` on every point of the body, and at most
     2π r / :func:`_curvature_elements` on a face of curvature radius r (fillets too).
@@ -1528,20 +1553,31 @@ def mesh_solids(
         RuntimeError: gmsh could not mesh a body (:func:`_generate`).
     """
     unfilleted: set[str] = set()
+    finer: dict[str, int] = {}
     while True:
         # a body whose fillets gmsh cannot mesh is rebuilt without them (the coupler's
         # 1.5 mm blends at its box corners: "overlapping facets"), once per body
         radii = {bn: 0.0 if bn in unfilleted else r for bn, r in lay.fillet_radius.items()}
+        sizes = {bn: h * RETRY_SIZE ** finer.get(bn, 0) for bn, h in lay.sizes.items()}
         got: dict[str, dict[str, float]] = {}
         try:
-            mesh = _mesh_once(topo, replace(lay, fillet_radius=radii), par, got)
+            mesh = _mesh_once(topo, replace(lay, fillet_radius=radii, sizes=sizes), par, got)
         except BodyMeshError as e:
-            if e.body in unfilleted or not any(got.get(e.body, {}).values()):
-                raise
-            unfilleted.add(e.body)
-            continue
+            if e.body not in unfilleted and any(got.get(e.body, {}).values()):
+                unfilleted.add(e.body)
+                continue
+            if e.inverted and finer.get(e.body, 0) < RETRIES:
+                finer[e.body] = finer.get(e.body, 0) + 1
+                continue
+            raise
         if fillets is not None:
             fillets.update(got)
+        if notes is not None:
+            notes += [
+                f"body {bn!r}: gmsh left inverted TET10 at its element size, so it is meshed "
+                f"at {RETRY_SIZE**k:.3g} of it ({sizes[bn]:.3g} mm)"
+                for bn, k in finer.items()
+            ]
         return mesh
 
 
@@ -1581,14 +1617,15 @@ def solid_case_of(
     layout: SolidLayout | None = None,
     mesh: MeshData | None = None,
     fillets: dict[str, dict[str, float]] | None = None,
+    notes: list[str] | None = None,
 ) -> tuple[dict[str, Any], MeshData]:
     """:func:`solid_case` from an already built topology (and optionally layout / mesh).
 
     ``fillets`` receives the fillet radius every boss got (:func:`build_occ`) when the mesh
-    is made here.
+    is made here, ``notes`` what the meshing had to change (:func:`mesh_solids`).
     """
     lay = layout or layout_solids(topo, spec, params)
-    m = mesh or mesh_solids(topo, lay, params, fillets)
+    m = mesh or mesh_solids(topo, lay, params, fillets, notes)
     X = m.points
     node_sets = dict(m.node_sets)
     facet_sets = dict(m.facet_sets)

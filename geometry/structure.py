@@ -199,7 +199,11 @@ def generated_case(case: AthenaCase) -> GeneratedCase:
         )
 
         fillets: dict[str, dict[str, float]] = {}
-        data, mesh = solid_case_of(topo, spec, name=case.name, params=spec.solid, fillets=fillets)
+        mesh_notes: list[str] = []
+        data, mesh = solid_case_of(
+            topo, spec, name=case.name, params=spec.solid, fillets=fillets, notes=mesh_notes
+        )
+        warnings += mesh_notes
         level = {
             "size_factor": spec.solid.size_factor,
             "curved_face_elements_per_2pi": _curvature_elements(spec.solid),

@@ -126,7 +126,7 @@ def test_a_non_uniform_level_warns_that_it_is_no_richardson_level(tmp_path, monk
     from geometry.beam_model import beam_case_of
     from geometry.structure import generated_case
 
-    def fake(topo, spec, name, params, fillets):
+    def fake(topo, spec, name, params, fillets, notes=None):
         return beam_case_of(topo, spec, name=name)
 
     monkeypatch.setattr(sm, "solid_case_of", fake)

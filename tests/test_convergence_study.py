@@ -32,7 +32,7 @@ def test_richardson_refuses_a_pre_asymptotic_sequence():
     # changes that barely fall (ATHENA-1's levels 1, 0.84, 0.71 of 2026-12-19: 3.0 then
     # 2.7 N/mm) fit p = 0.31: below any rate a stiffness converges at, so no estimate
     h = np.array([1.0, 0.84, 0.71])
-    with pytest.raises(ValueError, match="order 0.3"):
+    with pytest.raises(ValueError, match=r"order 0\.3"):
         richardson(h, 900.0 + 50.0 * h**0.31)
 
 

@@ -79,19 +79,23 @@ def test_the_tangent_is_the_derivative_of_the_internal_force():
 def elastica_tip(alpha: float) -> tuple[float, float]:
     """Tip (δ_x, δ_z) / L of the inextensible Euler–Bernoulli cantilever under a vertical
     end load with PL²/EI = ``alpha``: EI θ'' = P cos θ, θ(0) = 0, θ'(L) = 0 (scipy's
-    solve_bvp on s/L; independent of the finite elements)."""
+    solve_bvp on s/L, continued from small loads; independent of the finite elements)."""
     from scipy.integrate import cumulative_trapezoid, solve_bvp
 
     s = np.linspace(0.0, 1.0, 401)
-    sol = solve_bvp(
-        lambda s, y: np.vstack([y[1], alpha * np.cos(y[0])]),
-        lambda a, b: np.array([a[0], b[1]]),
-        s,
-        np.zeros((2, s.size)),
-        tol=1e-10,
-    )
-    assert sol.status == 0
-    th = sol.sol(s)[0]
+    y = np.zeros((2, s.size))
+    for a in np.linspace(0.0, alpha, 1 + int(np.ceil(alpha / 0.5)))[1:]:
+        sol = solve_bvp(
+            lambda s, y, a=a: np.vstack([y[1], a * np.cos(y[0])]),
+            lambda ya, yb: np.array([ya[0], yb[1]]),
+            s,
+            y,
+            tol=1e-10,
+            max_nodes=100_000,
+        )
+        assert sol.status == 0
+        y = sol.sol(s)
+    th = y[0]
     x = cumulative_trapezoid(np.cos(th), s, initial=0.0)[-1]
     z = cumulative_trapezoid(np.sin(th), s, initial=0.0)[-1]
     return x - 1.0, z
@@ -258,9 +262,67 @@ def test_kinematic_coupling_against_calculix_rigid_body_nlgeom(tmp_path):
     assert scale > 10.0  # a large motion: the rp drops more than 10 % of the length
 
 
-def test_beams_and_shells_are_refused_until_their_corotational_forms_exist():
-    pts = np.array([[0.0, 0, 0], [10.0, 0, 0]])
-    model = Model(pts, (Part("b", "beam2", np.array([[0, 1]]), MAT),))
+def beam_cantilever(P: float, n: int = 20, length: float = 1000.0, d: float = 20.0) -> Model:
+    """A slender (L/d = 50) round steel cantilever of ``n`` corotational beams along x,
+    clamped at x = 0, a tip force P along −z fixed in direction."""
+    from fem.elements.sections import circle
+
+    pts = np.column_stack([np.linspace(0, length, n + 1), np.zeros(n + 1), np.zeros(n + 1)])
+    cells = np.column_stack([np.arange(n), np.arange(1, n + 1)])
+    part = Part("b", "beam2", cells, MAT, section=circle(d), orientation=np.array([0, 1.0, 0]))
+    return Model(
+        pts,
+        (part,),
+        supports=(Support("root", np.array([0]), (0, 1, 2, 3, 4, 5), (0.0,) * 6),),
+        loads=(NodalLoad("P", np.array([n]), np.array([0, 0, -P, 0, 0, 0])),),
+    )
+
+
+@pytest.mark.parametrize("alpha", [0.5, 2.0, 10.0])
+def test_beam_cantilever_against_the_elastica(alpha):
+    """PL²/EI from 0.5 to 10 (the issue's range; at 10 the tip drops 0.81 L and moves in
+    0.55 L): 20 corotational beams against the inextensible Euler–Bernoulli elastica
+    (solve_bvp).  Measured 2.4e-4 to 7.8e-4 of the tip deflection: the 20 elements'
+    discretisation plus the beam's shear and stretch (Timoshenko, ~2.5e-4 at α = 10)."""
+    length, d = 1000.0, 20.0
+    EI = MAT.E * np.pi * d**4 / 64
+    nl = solve_nonlinear(beam_cantilever(alpha * EI / length**2), increments=max(2, int(alpha)))
+    ex, ez = elastica_tip(alpha)
+    tip = nl.displacement[-1] / length
+    assert np.abs(tip[[0, 2]] - [ex, ez]).max() <= 1.5e-3 * abs(ez)
+    assert abs(tip[1]) <= 1e-12  # the load's plane is kept
+
+
+def test_beams_at_a_tiny_load_and_under_a_rigid_rotation():
+    """At 1e-6 of a working load the corotational beams give the linear solution (1e-6);
+    a finite rigid rotation (positions and nodal rotations turned by 57° about an oblique
+    axis) strains nothing: zero internal force to round-off."""
+    from fem.elements.corotational import CorotationalBeams
+
+    model = beam_cantilever(1e-3)
+    lin = analyse(model, "superlu")
+    nl = solve_nonlinear(model, increments=1)
+    assert np.abs(nl.u - lin.u).max() <= 1e-6 * np.abs(lin.u).max()
+    part = model.parts[0]
+    X = model.points[part.cells]
+    el = CorotationalBeams(
+        X, E=MAT.E, G=MAT.G, **part.section.stiffness_props(), orientation=part.orientation
+    )
+    axis = np.array([1.0, 2.0, 0.5]) / np.linalg.norm([1.0, 2.0, 0.5])
+    from scipy.spatial.transform import Rotation
+
+    R = Rotation.from_rotvec(axis).as_matrix()
+    U = X @ R.T - X
+    th = np.broadcast_to(axis, X.shape).copy()
+    f = el.force(U, th)
+    # the scale: the nodes turned 1e-4 rad about y without moving (a bent state)
+    f_bent = el.force(np.zeros_like(U), np.broadcast_to([0.0, 1e-4, 0.0], X.shape).copy())
+    assert np.abs(f).max() <= 1e-8 * np.abs(f_bent).max()
+
+
+def test_shells_are_refused_until_their_corotational_form_exists():
+    pts = np.array([[0.0, 0, 0], [10.0, 0, 0], [0, 10.0, 0]])
+    model = Model(pts, (Part("s", "tri3", np.array([[0, 1, 2]]), MAT, thickness=1.0),))
     with pytest.raises(InputError, match="corotational"):
         solve_nonlinear(model)
 

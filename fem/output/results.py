@@ -162,8 +162,9 @@ RESULT_KEYS: dict[str, tuple[str, str]] = {
     ),
     "nonlinear": (
         "mm, %",
-        "robot cases: the same solid model solved geometrically nonlinear (NLGEOM, loads fixed "
-        "in direction): {tip_displacement_mm, tip_displacement_linear_mm, difference_percent "
+        "robot cases: the beam-fidelity model at the same pose solved linear and "
+        "geometrically nonlinear (NLGEOM, loads fixed in direction): {model, "
+        "tip_displacement_mm, tip_displacement_linear_mm, difference_percent "
         "(of the magnitudes), difference_vector_percent (|δ_nl − δ_lin| / |δ_lin|), "
         "iterations, factorisations, final_residual, step}, or {skipped: why}",
     ),

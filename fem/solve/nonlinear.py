@@ -115,10 +115,10 @@ class NonlinearSolution:
 
 
 def _check_scope(model: Model) -> None:
-    bad = [p.name for p in model.parts if p.kind not in ("tet4", "tet10")]
+    bad = [p.name for p in model.parts if p.kind not in ("tet4", "tet10", "beam2")]
     what = []
     if bad:
-        what.append(f"beam/shell parts {bad} (their corotational forms are missing)")
+        what.append(f"shell parts {bad} (their corotational form is missing)")
     if getattr(model, "ties", ()):
         what.append("ties")
     if what:
@@ -363,6 +363,12 @@ def internal_force_and_tangent(
     f = np.zeros(dm.n_dofs)
     K = sp.csr_matrix((dm.n_dofs, dm.n_dofs))
     for part in model.parts:
+        if part.kind == "beam2":
+            fb, kb = _beam_force(part, model.points, dm, u, tangent)
+            f += fb
+            if tangent:
+                K = K + kb
+            continue
         lam, mu = solid.lame(part.material.E, part.material.nu)
         for s in range(0, part.cells.shape[0], CHUNK_CELLS):
             cells = part.cells[s : s + CHUNK_CELLS]
@@ -393,14 +399,35 @@ def internal_force_and_tangent(
     return f, (sp.csr_matrix(K) if tangent else None)
 
 
+def _beam_force(part, points: np.ndarray, dm: DofMap, u: np.ndarray, tangent: bool):
+    """The corotational beams' internal force ``(n_dofs,)`` and tangent (or None)."""
+    from fem.elements.corotational import CorotationalBeams
+
+    cells = part.cells
+    m, sec = part.material, part.section
+    el = CorotationalBeams(
+        points[cells], E=m.E, G=m.G, **sec.stiffness_props(), orientation=part.orientation
+    )
+    dofs = dm.element_dofs(cells, 6)
+    ue = u[dofs].reshape(cells.shape[0], 2, 6)
+    U, th = ue[:, :, :3], ue[:, :, 3:]
+    if not tangent:
+        return assemble_vector(el.force(U, th), dofs, dm.n_dofs), None
+    fe, ke = el.force_and_tangent(U, th)
+    return assemble_vector(fe, dofs, dm.n_dofs), assemble_matrix(ke, dofs, dm.n_dofs)
+
+
 def solve_nonlinear(
     model: Model,
     increments: int = 5,
     tol: float = 1e-8,
     max_iterations: int = 25,
     max_cutbacks: int = 5,
+    log=None,
 ) -> NonlinearSolution:
     """Newton–Raphson for ``model`` under its loads, in load increments (see the module).
+
+    ``log``: called with one line per iteration (load level, residual, increment, gap).
 
     Raises:
         InputError: what the step cannot model yet.
@@ -442,7 +469,8 @@ def solve_nonlinear(
             fn = max(np.linalg.norm(T.T @ f_now), 1e-300)
             rel_r = float(np.linalg.norm(rr) / fn)
             slow = last_r is not None and rel_r > REFACTOR_RATE * last_r
-            if fac is None or slow or not np.array_equal(retained, el.retained):
+            fac_new = fac is None or slow or not np.array_equal(retained, el.retained)
+            if fac_new:
                 _, K = internal_force_and_tangent(model, dm, st.u)
                 for extra in (K_spr, kin.offset_stiffness(st, r)):
                     if extra is not None:
@@ -471,6 +499,12 @@ def solve_nonlinear(
             its["residuals"].append(rel_r)
             its["increments"].append(rel_u)
             its["gaps"].append(gap)
+            if log is not None:
+                log(
+                    f"nlgeom t = {t_new:.4g}, iteration {len(its['residuals'])}: residual "
+                    f"{rel_r:.2e}, increment {rel_u:.2e}, connector gap {gap:.2e}"
+                    + (", tangent factorised" if its["factorisations"] and fac_new else "")
+                )
             if not np.isfinite(rel_u):
                 break
             if rel_r <= tol and rel_u <= tol and gap <= tol:
