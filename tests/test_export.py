@@ -730,6 +730,48 @@ def test_calculix_tet10_distributing_couplings_and_sprung_hinge(tmp_path):
     print(f"TET10: ccx vs engine {info['ccx']}, equation residual {info['residual']:.1e}")
 
 
+def test_calculix_point_mass_under_gravity(tmp_path):
+    """A point mass on the coupled reference point (``*MASS`` on a ``MASS`` element):
+    ccx computes its weight under GRAV itself, and the displacements match the engine's
+    (1e-6, as above).  The mass, 0.05 t, weighs 490 N against the 100 N tip force."""
+    case = TET4_CASE.replace(
+        "loads:\n", "point_masses:\n  - {name: motor, reference: cap, mass: 0.05}\nloads:\n", 1
+    )
+    info = _solve_and_compare(tmp_path, _case(tmp_path, case, "bar.geo", BAR_GEO))
+    blocks = parse((tmp_path / "model.inp").read_text())
+    (el,) = keyword(blocks, "ELEMENT", TYPE="MASS")
+    assert int(el[2][0][1]) == info["model"].reference_points["cap"] + 1
+    (ms,) = keyword(blocks, "MASS", ELSET=el[1]["ELSET"])
+    assert float(ms[2][0][0]) == 0.05
+    grav = [r for b in keyword(blocks, "DLOAD") for r in b[2] if r[1] == "GRAV"]
+    assert el[1]["ELSET"] in {r[0] for r in grav}
+
+
+def test_rotary_inertia_in_abaqus_and_its_warning_for_calculix(tmp_path):
+    """Abaqus: ``ROTARYI`` + ``*ROTARY INERTIA`` (I11, I22, I33, I12, I13, I23 in global
+    axes); CalculiX has no such element: the deck says so and keeps the mass."""
+    case = TET4_CASE.replace(
+        "loads:\n",
+        "point_masses:\n  - {name: drive, reference: cap, mass: 0.002, inertia: [3, 4, 5]}\n"
+        "loads:\n",
+        1,
+    )
+    model = api.load(_case(tmp_path, case, "bar.geo", BAR_GEO)).prepare().model
+    deck, summary = deck_text(model, "abaqus")
+    blocks = parse(deck)
+    (ri,) = keyword(blocks, "ELEMENT", TYPE="ROTARYI")
+    assert int(ri[2][0][1]) == model.reference_points["cap"] + 1
+    (rv,) = keyword(blocks, "ROTARY INERTIA", ELSET=ri[1]["ELSET"])
+    assert [float(x) for x in rv[2][0]] == [3.0, 4.0, 5.0, 0.0, 0.0, 0.0]
+    ids = [int(r[0]) for b in keyword(blocks, "ELEMENT") for r in b[2]]
+    assert len(ids) == len(set(ids))  # the mass elements take fresh element ids
+    assert not any("inertia" in w for w in summary.warnings)
+    deck, summary = deck_text(model, "calculix")
+    assert keyword(parse(deck), "ELEMENT", TYPE="MASS")
+    assert not keyword(parse(deck), "ELEMENT", TYPE="ROTARYI")
+    assert any("rotary inertia of point mass(es) 'drive'" in w for w in summary.warnings)
+
+
 TIE_GEO = """\
 SetFactory("OpenCASCADE");
 Box(1) = {0, 0, 0, 50, 10, 10};

@@ -127,13 +127,3 @@ def test_loads_in_a_frequency_step_are_named_unused(tmp_path):
     )
     res = run(tmp_path, write_case(tmp_path, extra), "--set", "output.images=false")
     assert any("loads are not used" in w for w in res["warnings"])
-
-
-def test_export_refuses_point_masses_it_cannot_write(tmp_path, capsys):
-    """Never a silent change of the model: the deck would lack the masses."""
-    from fem.export.__main__ import main as export_main
-
-    case = write_case(tmp_path, "point_masses:\n  - {name: motor, reference: tip, mass: 0.002}\n")
-    assert export_main([str(case), str(tmp_path / "m.inp")]) == 2
-    assert "point masses ('motor')" in capsys.readouterr().err
-    assert not (tmp_path / "m.inp").exists()

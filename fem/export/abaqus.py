@@ -82,6 +82,56 @@ def mesh_blocks(deck: Deck) -> None:
         deck.counts["surfaces"] = deck.counts.get("surfaces", 0) + 1
 
 
+def mass_blocks(deck: Deck) -> None:
+    """The point masses: a ``MASS`` element and ``*MASS`` per mass (ELSET of its own, so
+    that gravity reaches it: :func:`load_blocks` lists it with the parts), and for a
+    nonzero rotary inertia a ``ROTARYI`` element with ``*ROTARY INERTIA`` (global axes:
+    no ORIENTATION; I11, I22, I33, I12, I13, I23) in Abaqus.  CalculiX 2.20 has no
+    ``ROTARYI`` element (its reader refuses the type): the inertia is left out with a
+    warning, which changes nothing in the deck's steps (static: inertia does no work)."""
+    left_out = []
+    for pm in deck.model.point_masses:
+        elset = _one_node_element(
+            deck, pm, "mass", "MASS", "MASS", [pm.mass], f"point mass {pm.name!r}: tonne"
+        )
+        deck.mass_elsets.append(elset)
+        if not any(pm.inertia):
+            continue
+        if deck.target != "abaqus":
+            left_out.append(repr(pm.name))
+            continue
+        _one_node_element(
+            deck,
+            pm,
+            "inertia",
+            "ROTARYI",
+            "ROTARY INERTIA",
+            [*pm.inertia, 0.0, 0.0, 0.0],
+            f"rotary inertia of {pm.name!r}: tonne*mm2 about global x, y, z",
+        )
+    if left_out:
+        deck.warn(
+            f"the rotary inertia of point mass(es) {', '.join(left_out)} is not written "
+            "(CalculiX has no ROTARYI element); the deck's static steps do not use it"
+        )
+
+
+def _one_node_element(deck: Deck, pm, suffix: str, etype: str, kw: str, values, what: str):
+    """A one-node element of type ``etype`` on the point mass's node in an element set of
+    its own, with its property keyword ``*kw`` and ``values``; returns the set's label."""
+    elset = deck.labels.fresh("ELSET", f"{pm.name}_{suffix}")
+    (eid,) = deck.new_elements(1)
+    deck.add(
+        text.comment(what),
+        f"*ELEMENT, TYPE={etype}, ELSET={elset}",
+        f"{eid}, {pm.node + 1}",
+        f"*{kw}, ELSET={elset}",
+        ", ".join(deck.real(float(v)) for v in values),
+    )
+    deck.counts["elsets"] = deck.counts.get("elsets", 0) + 1
+    return elset
+
+
 def _face_labels(deck: Deck, face: np.ndarray, solid: np.ndarray, positive: np.ndarray):
     """Face identifiers: ``S1``–``S4`` on solids; shells SPOS / SNEG (Abaqus) or S2 / S1
     (CalculiX: "POS or 2", "NEG or 1")."""
@@ -554,8 +604,12 @@ def load_blocks(deck: Deck, loads, gravity, new: bool) -> str:
                 + ", ".join(deck.real(v) for v in d)
                 for p in deck.model.parts
             ]
+            rows += [
+                f"{e}, GRAV, {deck.real(g)}, " + ", ".join(map(deck.real, d))
+                for e in deck.mass_elsets
+            ]
             out += [
-                text.comment(f"gravity {a.tolist()} mm/s2 on every part"),
+                text.comment(f"gravity {a.tolist()} mm/s2 on every part and point mass"),
                 "*DLOAD" + (", OP=NEW" if op["DLOAD"] else ""),
                 *rows,
             ]

@@ -18,7 +18,6 @@ from typing import Literal
 import numpy as np
 
 from fem.dofs import DofMap
-from fem.errors import InputError
 from fem.export import text
 from fem.export.mesh import Numbering
 from fem.model import Model
@@ -87,7 +86,7 @@ class Deck:
         blocks: model-data text in order; steps: step text; extra_nodes: added nodes.
         materials: ``{material key: label}``; pressure_plans: ``{id(load): plan}``
             (:class:`fem.export.abaqus.PressurePlan`); support_sets: Abaqus ``[(node set
-            label, support)]``.
+            label, support)]``; mass_elsets: the point masses' element sets (gravity).
     """
 
     model: Model
@@ -107,6 +106,7 @@ class Deck:
     materials: dict[str, str] = field(default_factory=dict)
     pressure_plans: dict[int, object] = field(default_factory=dict)
     support_sets: list[tuple[str, object]] = field(default_factory=list)
+    mass_elsets: list[str] = field(default_factory=list)
 
     @property
     def width(self) -> int | None:
@@ -192,23 +192,13 @@ def deck_text(
     if target not in TARGETS:
         raise ValueError(f"unknown export target {target!r}; known: {', '.join(TARGETS)}")
     deck = Deck(model, build_dofmap(model), target, approximate)
-    if model.point_masses:
-        # *MASS / *ROTARY INERTIA elements are not written yet: never a silent change
-        names = ", ".join(repr(pm.name) for pm in model.point_masses)
-        if not approximate:
-            raise InputError(
-                f"the model has point masses ({names}), which the export does not write yet",
-                "point_masses",
-                "remove them for the export, or pass --approximate to write the deck without "
-                "them (their weight under gravity and their inertia are then missing)",
-            )
-        deck.warn(f"point masses left out (not written yet): {names}")
     deck.numbering = Numbering.of(model)
     deck.next_element = deck.numbering.n_elements + 1
     if target == "calculix":
         calculix.check_expressible(deck)
         calculix.rotation_nodes(deck)
     abaqus.mesh_blocks(deck)
+    abaqus.mass_blocks(deck)
     abaqus.material_blocks(deck)
     abaqus.surface_loads_model_data(deck)
     if target == "abaqus":
