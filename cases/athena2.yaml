@@ -68,7 +68,7 @@ structure:        # the structural model (paper section 3); docs/athena-model.md
   mesh: {element_length: 30, joints: lugs}         # beam fidelity: element length, mm; joints at the solid's lugs
   solid:           # TET10 mesh; bores, bosses: docs/case-file.md
     size: 14       # largest TET10 edge, mm: ~355k DOFs a robot
-    convergence_study: ../reports/reference/athena2-convergence/results.json  # its levels: 1.19, 1 (this), 0.84
+    convergence_study: ../reports/reference/athena2-convergence/results.json  # its levels: 1.19, 1 (this), 0.84, 0.71
 workspace:
   grid: {x: [0, 300], y: [-500, 500], z: [-350, 0], step: 2}   # paper section 4: 13,314,576 points
   # Required surgical volume: same assumption as athena1.yaml (the paper's ref. 22 is not available).
