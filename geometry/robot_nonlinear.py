@@ -12,8 +12,8 @@ working load.  One load increment: at a working load the tangent of the undeform
 robot serves every iteration (one factorisation; see the solver's module).
 
 A model the nonlinear step cannot take (shell bodies: their corotational form is missing)
-gets the reason instead of a number.  On the solid model (540k unknowns) the iteration
-does not converge yet: its second residual is 465 times the load (issue 13, open).
+gets the reason instead of a number.  On the solid models the iteration does not
+converge yet (README, "Geometrically nonlinear static step"; issue 13, open).
 """
 
 from __future__ import annotations

@@ -125,6 +125,51 @@ def test_large_deflection_against_the_elastica():
 def test_against_calculix_nlgeom_on_the_same_mesh(tmp_path):
     model = cantilever(1e4)
     nl = solve_nonlinear(model, increments=5, tol=1e-10)
+    got = _ccx_nlgeom(tmp_path, model)
+    assert np.abs(got - nl.displacement).max() <= 1e-5 * np.abs(nl.displacement).max()
+
+
+def _prescribed_tip(w: float) -> Model:
+    """The cantilever without load, its tip face pulled down by ``w`` mm (a support's
+    prescribed value): a step driven by displacement alone."""
+    import dataclasses
+
+    m = cantilever(0.0)
+    tip = np.nonzero(m.points[:, 0] > L - 1e-9)[0]
+    return dataclasses.replace(
+        m, loads=(), supports=(*m.supports, Support("pull", tip, (2,), (-w,)))
+    )
+
+
+def test_a_tiny_prescribed_displacement_reproduces_the_linear_step():
+    """No load, a 1e-4 mm prescribed tip displacement: the linear solution to 1e-6 (the
+    nonlinear part is O(w/L) = 1e-6 of it; measured 6.3e-7).  The residual is measured
+    against the supports' reactions (there is no load), and the first iteration, which
+    carries the prescribed values into the body through −Tᵀ K g, leaves a residual of
+    1.3e-4; without that term it was 1.6 (the body had not followed its moved face)."""
+    model = _prescribed_tip(1e-4)
+    lin = analyse(model, "superlu")
+    nl = solve_nonlinear(model, increments=1)
+    assert np.abs(nl.displacement - lin.displacement).max() <= 1e-6 * np.abs(lin.displacement).max()
+    assert nl.history[0]["residuals"][1] <= 1e-2
+    assert nl.factorisations == 1
+
+
+@pytest.mark.skipif(
+    CCX is None, reason="CalculiX (ccx) is not on PATH: apt-get install calculix-ccx"
+)
+def test_prescribed_displacement_against_calculix_nlgeom(tmp_path):
+    """The tip pulled 10 mm (0.1 L: the nonlinear step differs from the linear one by
+    6.5 %) against ccx NLGEOM on the same mesh, to 1e-5 of the largest displacement as
+    the load-driven comparison above."""
+    model = _prescribed_tip(10.0)
+    nl = solve_nonlinear(model, increments=5, tol=1e-10)
+    got = _ccx_nlgeom(tmp_path, model)
+    assert np.abs(got - nl.displacement).max() <= 1e-5 * np.abs(nl.displacement).max()
+
+
+def _ccx_nlgeom(tmp_path, model: Model) -> np.ndarray:
+    """``(n_nodes, 3)`` ccx's displacements of ``model`` under NLGEOM in five increments."""
     deck = tmp_path / "c.inp"
     export_model(model, deck, "calculix", heading="nlgeom cantilever")
     text = deck.read_text().replace(
@@ -138,8 +183,7 @@ def test_against_calculix_nlgeom_on_the_same_mesh(tmp_path):
         f = line.split()
         if len(f) == 4 and f[0].isdigit():
             U[int(f[0])] = [float(x) for x in f[1:]]
-    got = np.array([U[i + 1] for i in range(model.points.shape[0])])
-    assert np.abs(got - nl.displacement).max() <= 1e-5 * np.abs(nl.displacement).max()
+    return np.array([U[i + 1] for i in range(model.points.shape[0])])
 
 
 def pendulum(F: float, k: float, arm: float = 50.0, follows: bool = False) -> Model:

@@ -48,10 +48,13 @@ stiffness is left out of the tangent; the supports' prescribed values scaled by 
 an automatic cut-back (the increment halved, up to ``max_cutbacks`` times) when an
 increment does not converge; each
 iteration's residual and increment norms are kept in the history.  Convergence:
-``‖r‖ ≤ tol ‖f‖``, ``‖Δu‖ ≤ tol ‖u‖`` and every connector gap ``≤ tol`` of the largest
-displacement.  The factorisation is kept while each iteration cuts the residual at least
-tenfold (a nearly linear model, e.g. a robot under its working load: one factorisation
-for the step), else refreshed.
+``‖r‖ ≤ tol max(‖f‖, ‖reactions‖)`` (the supports' internal force: a step driven by
+prescribed values alone has no load to measure by), ``‖Δu‖ ≤ tol ‖u‖`` and every
+connector gap ``≤ tol`` of the largest displacement.  Each iteration solves
+``Tᵀ K T dz = Tᵀ (r − K g)`` and moves by ``T dz + g``: ``g`` carries the supports'
+remaining prescribed increments and the connectors' gaps.  The factorisation is kept
+while each iteration cuts the residual at least tenfold (a nearly linear model, e.g. a
+robot under its working load: one factorisation for the step), else refreshed.
 
 Scope: solids (TET4/TET10) with supports, point and surface loads, gravity, kinematic and
 distributing couplings (on all translations; rotations too on 6-DOF nodes) and
@@ -443,6 +446,19 @@ def solve_nonlinear(
     state = _State(np.zeros(dm.n_dofs))
     t, dt, cutbacks, history, n_fact = 0.0, 1.0 / increments, 0, [], 0
     el = None
+    # the DOFs the supports hold: their internal force (the reaction) scales the residual
+    # of a step driven by prescribed displacements alone (no load to measure it by)
+    held = np.unique(
+        np.concatenate(
+            [
+                (
+                    dm.offset[np.asarray(sp_.nodes, np.int64)][:, None] + np.asarray(sp_.components)
+                ).ravel()
+                for sp_ in model.supports
+            ]
+            or [np.zeros(0, np.int64)]
+        )
+    )
     locked_of = {
         c.name: conn.components(c.type, c.stiffness, f"connector {c.name!r}")[0]
         for c in model.connectors
@@ -456,7 +472,7 @@ def solve_nonlinear(
         t_new = t + step
         st, ok = state.copy(), False
         its = {"t": t_new, "residuals": [], "increments": [], "gaps": [], "factorisations": 0}
-        fac, retained, last_r = None, None, None
+        fac, K, retained, last_r = None, None, None, None
         for _ in range(max_iterations):
             present, gaps = kin.present_model(st, t_new)
             el = eliminate(present, dm, gaps)
@@ -466,9 +482,10 @@ def solve_nonlinear(
             f_now = t_new * (f_ext + kin.follower_loads(st))
             r = f_now - f_int - f_spr
             rr = T.T @ r
-            fn = max(np.linalg.norm(T.T @ f_now), 1e-300)
+            fn = max(np.linalg.norm(T.T @ f_now), np.linalg.norm(f_int[held]), 1e-300)
             rel_r = float(np.linalg.norm(rr) / fn)
-            slow = last_r is not None and rel_r > REFACTOR_RATE * last_r
+            # (a step driven by prescribed values alone starts from a zero residual)
+            slow = bool(last_r) and rel_r > REFACTOR_RATE * last_r
             fac_new = fac is None or slow or not np.array_equal(retained, el.retained)
             if fac_new:
                 _, K = internal_force_and_tangent(model, dm, st.u)
@@ -487,6 +504,14 @@ def solve_nonlinear(
                 retained = el.retained
                 its["factorisations"] += 1
             last_r = rel_r
+            # du = T dz + g: the particular part g (the supports' remaining prescribed
+            # increments, the connectors' gaps put on their pivot DOFs) loads the retained
+            # ones, Tᵀ K T dz = Tᵀ (r − K g).  Without −Tᵀ K g a gap closed through a
+            # distributing coupling moves one pivot node of its surface by gap / weight
+            # (a 5 µm gap became a 1 mm dent in the ATHENA-2 instrument) and the next
+            # residual explodes.
+            if np.any(el.g):
+                rr = rr - T.T @ (K @ el.g)
             dz = fac.solve(rr)
             du = T @ dz + el.g
             kin.update(st, du)
