@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -248,7 +249,7 @@ def run_case(
     from fem.output.plots import budget_chart, section_force_chart
     from fem.output.report import write_reports
     from fem.output.results import build_results
-    from fem.output.vtu import write_vtu
+    from fem.output.vtu import vtu_mesh
     from fem.progress import Timer
     from fem.solve.analysis import analyse
 
@@ -329,41 +330,55 @@ def run_case(
             timer.warn(note)
         if gen is not None:
             res = res.with_extra(gen.results)
-        with timer.stage("write vtu"):
-            write_vtu(tmp / "model.vtu", sol)
         pictures = []
-        if images and case.output.images:
-            with timer.stage("images"):
-                scale = case.output.deformation_scale or auto_scale(
-                    model.points, np.nan_to_num(sol.displacement)
-                )
-                pictures = render_results(
-                    tmp / "model.vtu",
-                    [p.name for p in model.parts],
-                    tmp,
-                    name,
-                    analysis_note,
-                    camera,
-                    scale,
-                )
-                pictures.append(render_parts(model, tmp, name, camera, analysis_note))
-                res_now = res.to_dict()
-                if "compliance_budget" in res_now:
-                    pictures.append(
-                        budget_chart(res_now["compliance_budget"], tmp / "budget.png", name)
+        draw = images and case.output.images
+        with timer.stage("write vtu", "beside the images" if draw else ""):
+            mesh = vtu_mesh(sol)
+            # meshio's writing is mostly zlib, which releases the GIL: it runs in a thread
+            # while the images render (measured at 220k DOFs: 0.5 s of 0.53 hidden)
+            writer = ThreadPoolExecutor(1, thread_name_prefix="write-vtu")
+            vtu_written = writer.submit(mesh.write, tmp / "model.vtu")
+        try:
+            if draw:
+                with timer.stage("images"):
+                    scale = case.output.deformation_scale or auto_scale(
+                        model.points, np.nan_to_num(sol.displacement)
                     )
-                chart = section_force_chart(model, sol.stresses, tmp / "section_forces.png", name)
-                if chart is not None:
-                    pictures.append(chart)
-            res = res.with_extra(
-                {
-                    "images": {
-                        "files": [p.path.name for p in pictures],
-                        "deformation_scale": scale,
-                        "camera": dataclasses.asdict(camera),
+                    pictures = render_results(
+                        mesh,
+                        [p.name for p in model.parts],
+                        tmp,
+                        name,
+                        analysis_note,
+                        camera,
+                        scale,
+                    )
+                    pictures.append(render_parts(model, tmp, name, camera, analysis_note))
+                    res_now = res.to_dict()
+                    if "compliance_budget" in res_now:
+                        pictures.append(
+                            budget_chart(res_now["compliance_budget"], tmp / "budget.png", name)
+                        )
+                    chart = section_force_chart(
+                        model, sol.stresses, tmp / "section_forces.png", name
+                    )
+                    if chart is not None:
+                        pictures.append(chart)
+                res = res.with_extra(
+                    {
+                        "images": {
+                            "files": [p.path.name for p in pictures],
+                            "deformation_scale": scale,
+                            "camera": dataclasses.asdict(camera),
+                        }
                     }
-                }
-            )
+                )
+        finally:  # the VTU is complete (or its error raised) before the folder is kept
+            with timer.stage("write vtu"):
+                try:
+                    vtu_written.result()
+                finally:
+                    writer.shutdown()
         extra_md = gen.report if gen is not None else ""
         captions = [(p.path.name, p.caption) for p in pictures]
         if gen is not None and gen.extras is not None:

@@ -47,3 +47,35 @@ def test_block_and_coo_assembly_equal_the_dense_sum(layout, monkeypatch):
     monkeypatch.setattr(assembly, "_node_triples", lambda d: False)  # force the COO path
     K2 = assembly.assemble_matrix(ke, dofs, n)
     assert np.abs(K2.toarray() - ref).max() <= 1e-13 * np.abs(ref).max()
+
+
+@pytest.mark.parametrize("workers", [1, 2, 3])
+def test_model_assembly_in_chunks_and_threads_equals_the_dense_sum(workers, monkeypatch):
+    """fem.solve.analysis.assemble splits cells into chunks and a big chunk over threads;
+    every split must give the dense sum of all element matrices and body loads (chunks of
+    7 of the 48 cells, threads from 5 cells on: full and partial chunks, uneven shares)."""
+    from helpers import box_tet4, material, to_tet10
+
+    from fem import elements
+    from fem.model import Gravity, Model, Part
+    from fem.solve import analysis
+
+    pts, cells = to_tet10(*box_tet4((2, 2, 2), (2.0, 1.5, 1.0), distort=0.2, seed=1))
+    part = Part("block", "tet10", cells, material())
+    model = Model(pts, (part,), gravity=Gravity(np.array([0.0, 0.0, -9810.0])))
+    monkeypatch.setattr(analysis, "CHUNK_CELLS", 7)
+    monkeypatch.setattr(analysis, "THREAD_CELLS", 5)
+    monkeypatch.setattr(analysis, "WORKERS", workers)
+    dm = analysis.build_dofmap(model)
+    K, fg = analysis.assemble(model, dm)
+    dofs = dm.element_dofs(cells, 3)
+    ref = dense_reference(elements.stiffness(part, pts[cells]), dofs, dm.n_dofs)
+    f_ref = np.zeros(dm.n_dofs)
+    np.add.at(
+        f_ref,
+        dofs.ravel(),
+        elements.body_load(part, pts[cells], model.gravity.acceleration).ravel(),
+    )
+    assert cells.shape[0] == 48
+    assert np.abs(K.toarray() - ref).max() < 1e-12 * np.abs(ref).max()
+    assert np.abs(fg - f_ref).max() < 1e-12 * np.abs(f_ref).max()

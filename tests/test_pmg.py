@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 from helpers import box_tet4, material, to_tet10
 
 from fem.constraints.elimination import eliminate
@@ -81,6 +82,30 @@ def test_coarse_space_reproduces_linear_fields_exactly():
     coarse[corners] = True
     uc = u.reshape(-1, 3)[coarse].ravel()  # coarse columns follow the reduced order
     assert np.abs(P @ uc - u).max() < 1e-12 * np.abs(u).max()
+
+
+def test_backward_sweep_on_the_reversed_matrix_is_pyamgs_backward_sweep():
+    """The cycle's backward Gauss–Seidel runs as a forward sweep on J K J; the reference is
+    pyamg's own backward sweep on K (same arithmetic up to the order of each row's sum)."""
+    from pyamg.relaxation.relaxation import gauss_seidel
+
+    rng = np.random.default_rng(3)
+    n = 300
+    A = sp.random(n, n, density=0.03, random_state=rng, format="csr")
+    K = (A @ A.T + sp.eye(n) * 2.0).tocsr()  # SPD, an irregular pattern
+    K.sort_indices()
+    b, x0 = rng.standard_normal(n), rng.standard_normal(n)
+    ref = x0.copy()
+    gauss_seidel(K, ref, b, iterations=2, sweep="backward")
+    R = pmg.reversed_order(K)
+    assert R.has_sorted_indices
+    xr = x0[::-1].copy()
+    gauss_seidel(R, xr, b[::-1].copy(), iterations=2, sweep="forward")
+    assert np.abs(xr[::-1] - ref).max() < 1e-13 * np.abs(ref).max()
+    # and not trivially: the forward sweep on K itself is a different operator
+    fwd = x0.copy()
+    gauss_seidel(K, fwd, b, iterations=2, sweep="forward")
+    assert np.abs(fwd - ref).max() > 1e-3 * np.abs(ref).max()
 
 
 def test_midside_next_to_a_coupled_node_stays_coarse():

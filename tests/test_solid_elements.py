@@ -133,6 +133,19 @@ def test_stiffness_matches_b_matrix_form(name):
         assert np.abs(K[e] - ref).max() < 1e-12 * np.abs(ref).max()
 
 
+def test_stiffness_blocks_of_cells_cover_every_cell(monkeypatch):
+    """The kernel runs over blocks of cells: with blocks of 4 the six cells of the cube
+    come in a full block and a partial one, and each must still be its B-matrix form."""
+    pts, cells = zoo()["cube6_tet10"]
+    monkeypatch.setattr(solid, "STIFFNESS_BLOCK", 4)
+    geo = solid.geometry("tet10", pts[cells])
+    K = solid.stiffness(geo, 70_000.0, 0.33)
+    assert K.shape == (6, 30, 30)
+    for e in range(6):
+        ref = b_matrix_stiffness(geo.dN[e], geo.dV[e], 70_000.0, 0.33)
+        assert np.abs(K[e] - ref).max() < 1e-12 * np.abs(ref).max()
+
+
 @pytest.mark.parametrize("name", ["skew_tet4", "skew_tet10", "ref_tet10"])
 def test_element_matrix_symmetric_psd_with_six_rigid_modes(name):
     pts, cells = zoo()[name]

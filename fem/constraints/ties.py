@@ -22,7 +22,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from fem.elements import surface
 from fem.errors import InputError
@@ -116,6 +115,8 @@ def tie_projection(
     if slave.size == 0:
         e = np.zeros(0, np.int64)
         return TieProjection(e, np.zeros((0, k), np.int64), np.zeros((0, k)), np.zeros(0))
+    from scipy.spatial import cKDTree  # here: 0.08 s of every run's imports otherwise
+
     Xf = points[master]  # (f, k, 3)
     centre = Xf[:, :3].mean(axis=1)
     radius = float(np.linalg.norm(Xf - centre[:, None], axis=2).max())

@@ -91,22 +91,32 @@ def _det_inv3(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return det, adj / det[..., None, None]
 
 
+# Cells per block of the stiffness kernel.  Its temporaries (two (block, 3a, 3a) arrays)
+# then stay in cache and the allocator reuses them; on 47,634 TET10 cells one pass over all
+# of them took 1.0–1.4 s, blocks of 2,048 cells 0.30 s (same matrices bit for bit).
+STIFFNESS_BLOCK = 2048
+
+
 def stiffness(geo: Geometry, E: float, nu: float) -> np.ndarray:
     """Element stiffness matrices ``(n_cells, 3 n_nodes, 3 n_nodes)`` in N/mm."""
     lam, mu = lame(E, nu)
     n, q, a, _ = geo.dN.shape
-    g = geo.dN.reshape(n, q, 3 * a)  # column (a, i)
-    gw = g * geo.dV[:, :, None]
-    # A[(a,i),(b,j)] = Σ_q dV ∂_i N_a ∂_j N_b; the three terms are added in place
-    # (no full-size temporaries: this kernel is most of the assembly time)
-    A = np.matmul(gw.transpose(0, 2, 1), g)
-    K = A * lam
-    A5, K5 = A.reshape(n, a, 3, a, 3), K.reshape(n, a, 3, a, 3)
-    K5 += mu * A5.transpose(0, 1, 4, 3, 2)
-    grad_dot = np.einsum("eakbk->eab", A5)  # ∫ ∇N_a·∇N_b
-    for i in range(3):  # δ_ij term, one diagonal block at a time
-        K5[:, :, i, :, i] += mu * grad_dot
-    return K
+    out = np.empty((n, 3 * a, 3 * a))
+    for s in range(0, n, STIFFNESS_BLOCK):  # a loop over blocks of cells, not over cells
+        blk = slice(s, s + STIFFNESS_BLOCK)
+        g = geo.dN[blk].reshape(-1, q, 3 * a)  # column (a, i)
+        gw = g * geo.dV[blk, :, None]
+        # A[(a,i),(b,j)] = Σ_q dV ∂_i N_a ∂_j N_b; the three terms are added in place
+        A = np.matmul(gw.transpose(0, 2, 1), g)
+        K = out[blk]
+        np.multiply(A, lam, out=K)
+        m = K.shape[0]
+        A5, K5 = A.reshape(m, a, 3, a, 3), K.reshape(m, a, 3, a, 3)
+        K5 += mu * A5.transpose(0, 1, 4, 3, 2)
+        grad_dot = np.einsum("eakbk->eab", A5)  # ∫ ∇N_a·∇N_b
+        for i in range(3):  # δ_ij term, one diagonal block at a time
+            K5[:, :, i, :, i] += mu * grad_dot
+    return out
 
 
 def body_load(geo: Geometry, density: float, acceleration: np.ndarray) -> np.ndarray:

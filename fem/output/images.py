@@ -72,6 +72,10 @@ def _pyvista():
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
     import pyvista as pv
 
+    # a real import waits for fem.run's warm-up import to finish; pyvista's lazy attribute
+    # lookup would see the half-imported module and fail ("no attribute 'Plotter'")
+    import pyvista.plotting
+
     pv.OFF_SCREEN = True
     return pv
 
@@ -206,7 +210,7 @@ def peak_of(grid, part_names: Sequence[str]) -> tuple[float, np.ndarray, str]:
 
 
 def render_results(
-    vtu: Path,
+    vtu,
     part_names: Sequence[str],
     out_dir: Path,
     title: str,
@@ -220,6 +224,8 @@ def render_results(
     """``von_mises.png`` and ``displacement.png`` of the solution in ``vtu``.
 
     Args:
+        vtu: the ``model.vtu`` file, or its ``meshio.Mesh``
+            (:func:`fem.output.vtu.vtu_mesh`; no file read).
         part_names: the model's parts in order (``part_id`` of the VTU's cells).
         scale: deformation scale (default :func:`auto_scale`).
         vm_range, u_range: top of the colour bars (default: this model's peaks), so that
@@ -228,7 +234,7 @@ def render_results(
     """
     pv = _pyvista()
     camera = camera or Camera()
-    grid = pv.read(str(vtu))
+    grid = pv.read(str(vtu)) if isinstance(vtu, (str, Path)) else pv.from_meshio(vtu)
     U = np.asarray(grid.point_data["displacement"])
     scale = auto_scale(grid.points, U) if scale is None else scale
     ref_points = np.array(grid.points)

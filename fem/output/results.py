@@ -7,6 +7,7 @@ Infinity).  Reports and summaries read a ``Results``, never the case file.
 
 from __future__ import annotations
 
+import importlib.metadata
 import platform
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
@@ -460,7 +461,6 @@ def beam_section_force_ranges(sol: Solution) -> dict[str, dict[str, list[float]]
 
 
 def versions() -> dict[str, str]:
-    import gmsh
     import meshio
     import scipy
 
@@ -472,13 +472,16 @@ def versions() -> dict[str, str]:
         "numpy": np.__version__,
         "scipy": scipy.__version__,
         "meshio": meshio.__version__,
-        "gmsh": gmsh.__version__,
     }
-    try:
-        import pypardiso
+    try:  # the wheel's metadata: importing gmsh only for this costs 0.1 s of a run
+        v["gmsh"] = importlib.metadata.version("gmsh")
+    except importlib.metadata.PackageNotFoundError:
+        import gmsh
 
-        v["pypardiso"] = getattr(pypardiso, "__version__", "installed")
-    except Exception:
+        v["gmsh"] = gmsh.__version__
+    try:  # the installed distribution's version, without importing it
+        v["pypardiso"] = importlib.metadata.version("pypardiso")
+    except importlib.metadata.PackageNotFoundError:
         pass
     return v
 

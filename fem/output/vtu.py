@@ -23,7 +23,14 @@ def nodal_stress(sol: Solution) -> np.ndarray:
 
 
 def write_vtu(path: Path, sol: Solution) -> None:
-    """Mesh with displacement, rotation, stress tensor, von Mises and part id (meshio)."""
+    """``model.vtu``: :func:`vtu_mesh` written by meshio."""
+    vtu_mesh(sol).write(path)
+
+
+def vtu_mesh(sol: Solution):
+    """The ``meshio.Mesh`` of ``model.vtu``: the mesh with displacement, rotation, stress
+    tensor and von Mises at the nodes, part id and element von Mises on the cells (the
+    images draw the same object, so they need not read the file back)."""
     import meshio
 
     model = sol.model
@@ -46,4 +53,4 @@ def write_vtu(path: Path, sol: Solution) -> None:
         point_data=point_data,
         cell_data={"part_id": part_id, "von_mises_cell": cell_vm},
     )
-    mesh.write(path)
+    return mesh

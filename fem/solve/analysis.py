@@ -8,6 +8,8 @@ origin), and diagnoses mechanisms instead of returning garbage.
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -25,6 +27,10 @@ from fem.solve import mechanism, pmg, solvers
 
 CHUNK_CELLS = 40_000  # cells per assembly chunk: bounds the (chunk, m, m) work arrays
 FLUSH_ENTRIES = 4_000_000  # pending element-matrix entries before they go into K
+# Threads that assemble a big chunk, and the chunk size from which they are used: 47,634
+# TET10 cells (220k DOFs) took 1.5–2.2 s on one thread, 0.95 s on two (2-core machine).
+WORKERS = min(4, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1)
+THREAD_CELLS = 4_000
 
 
 @dataclass(frozen=True)
@@ -111,8 +117,11 @@ def assemble(
     Cells are processed in chunks of ``CHUNK_CELLS``, and element matrices are turned into
     CSR and added to K whenever ``FLUSH_ENTRIES`` of them are pending, which bounds the
     work arrays (measured at 1M DOFs: merging all chunks in one COO pass instead was no
-    faster and took 3 GiB more).  Small models go in one pass, their beam parts in one
-    vectorised call (a robot's two dozen links would otherwise cost two dozen of each).
+    faster and took 3 GiB more).  A chunk of ``THREAD_CELLS`` or more is split over
+    :data:`WORKERS` threads, each turning its share into CSR (numpy's kernels, the sort and
+    scipy's conversions release the GIL; the shares together are one chunk, so the bound
+    holds).  Small models go in one pass, their beam parts in one vectorised call (a
+    robot's two dozen links would otherwise cost two dozen of each).
     """
     timer = timer or null_timer()
     n = dm.n_dofs
@@ -126,11 +135,22 @@ def assemble(
         for ke, dofs in pending:
             by_m.setdefault(dofs.shape[1], []).append((ke, dofs))
         for blocks in by_m.values():
-            ke = np.concatenate([b[0] for b in blocks])
-            dofs = np.concatenate([b[1] for b in blocks])
+            if len(blocks) == 1:  # one big chunk: no copy of its matrices
+                ke, dofs = blocks[0]
+            else:
+                ke = np.concatenate([b[0] for b in blocks])
+                dofs = np.concatenate([b[1] for b in blocks])
             K = K + assemble_matrix(ke, dofs, n)
         pending.clear()
         return K
+
+    def share(part, cells, nc):  # one thread's share of a chunk: its CSR and gravity
+        X = model.points[cells]
+        dofs = dm.element_dofs(cells, nc)
+        Ks = assemble_matrix(elements.stiffness(part, X), dofs, n)
+        if acc is None:
+            return Ks, None
+        return Ks, assemble_vector(elements.body_load(part, X, acc), dofs, n)
 
     beams = [p for p in model.parts if p.kind == "beam2"]
     grouped = len(beams) > 1 and sum(p.cells.shape[0] for p in beams) <= CHUNK_CELLS
@@ -140,19 +160,33 @@ def assemble(
         pending.append((elements.beam_parts_stiffness(beams, model.points), dofs))
         if acc is not None:
             fg += assemble_vector(elements.beam_parts_body_load(beams, model.points, acc), dofs, n)
-    for part in model.parts:
-        if grouped and part.kind == "beam2":
-            continue
-        nc = elements.n_comp(part)
-        for s in range(0, part.cells.shape[0], CHUNK_CELLS):
-            cells = part.cells[s : s + CHUNK_CELLS]
-            X = model.points[cells]
-            dofs = dm.element_dofs(cells, nc)
-            pending.append((elements.stiffness(part, X), dofs))
-            if sum(k.size for k, _ in pending) >= FLUSH_ENTRIES:
-                K = flush(K)  # a big chunk goes at once: no two chunks' matrices alive
-            if acc is not None:
-                fg += assemble_vector(elements.body_load(part, X, acc), dofs, n)
+    pool = None
+    try:
+        for part in model.parts:
+            if grouped and part.kind == "beam2":
+                continue
+            nc = elements.n_comp(part)
+            for s in range(0, part.cells.shape[0], CHUNK_CELLS):
+                cells = part.cells[s : s + CHUNK_CELLS]
+                if WORKERS > 1 and cells.shape[0] >= THREAD_CELLS:
+                    if pool is None:
+                        pool = ThreadPoolExecutor(WORKERS, thread_name_prefix="assemble")
+                    shares = np.array_split(cells, WORKERS)
+                    for Ks, fs in pool.map(share, [part] * WORKERS, shares, [nc] * WORKERS):
+                        K = K + Ks
+                        if fs is not None:
+                            fg += fs
+                    continue
+                X = model.points[cells]
+                dofs = dm.element_dofs(cells, nc)
+                pending.append((elements.stiffness(part, X), dofs))
+                if sum(k.size for k, _ in pending) >= FLUSH_ENTRIES:
+                    K = flush(K)  # a big chunk goes at once: no two chunks' matrices alive
+                if acc is not None:
+                    fg += assemble_vector(elements.body_load(part, X, acc), dofs, n)
+    finally:
+        if pool is not None:
+            pool.shutdown()
     K = sp.csr_matrix(flush(K))
     K.sum_duplicates()
     K.sort_indices()

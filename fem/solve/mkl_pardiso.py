@@ -20,8 +20,11 @@ the factor (out, when set to −1 on input), 21 / 22 = positive / negative pivot
 from __future__ import annotations
 
 import ctypes
+import importlib.metadata
 import os
+import re
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
@@ -48,8 +51,34 @@ _ERRORS = {
 }
 
 
+def locate_mkl_runtime() -> None:
+    """Point pypardiso at the MKL runtime of the installed ``mkl`` wheel
+    (``PYPARDISO_MKL_RT``), unless it is set already.
+
+    Without it pypardiso, failing ``ctypes.util.find_library`` (the wheel's ``lib/`` is not
+    on the loader's path), globs ``sys.prefix/lib*/**`` recursively, i.e. all of
+    site-packages, for every solver object it makes, one of them on import: measured 1.0 s
+    of a 220k-DOF ``fem.run`` of 11 s. The wheel's own file list names the library at
+    once.  Nothing is set when the wheel is absent (pypardiso then searches as before).
+    """
+    if "PYPARDISO_MKL_RT" in os.environ:
+        return
+    try:
+        files = importlib.metadata.files("mkl") or []
+    except importlib.metadata.PackageNotFoundError:
+        return
+    for f in files:
+        # libmkl_rt.so.3 (Linux), mkl_rt.2.dll (Windows), libmkl_rt.2.dylib (macOS)
+        if re.fullmatch(r"(lib)?mkl_rt[.\d]*\.(so|dll|dylib)[.\d]*", f.name):
+            path = Path(f.locate()).resolve()
+            if path.is_file():
+                os.environ["PYPARDISO_MKL_RT"] = str(path)
+                return
+
+
 def _library() -> ctypes.CDLL:
     """The MKL runtime pypardiso finds (``PYPARDISO_MKL_RT`` skips its search)."""
+    locate_mkl_runtime()
     path = os.environ.get("PYPARDISO_MKL_RT")
     if path is None:
         import pypardiso

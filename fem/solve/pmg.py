@@ -10,8 +10,9 @@ against 2.5 GiB for K at 308k DOFs).  Gauss–Seidel sweeps (pyamg's compiled ke
 forward before the coarse correction and backward after, so that the cycle is symmetric
 and CG may use it) remove the high-frequency error the coarse space cannot see.  CG in
 double precision with this cycle converges in a few tens of iterations (26 on the
-cantilever from 100k to 1M DOFs), and needs the fine matrix and the coarse factor only:
-a fifth of the direct path's peak memory at 1M DOFs, two fifths at 300k.
+cantilever from 100k to 1M DOFs), and needs the fine matrix (twice: a reversed copy makes
+the backward sweep as fast as the forward one) and the coarse factor only: a fifth of the
+direct path's peak memory at 1M DOFs, two fifths at 300k.
 
 The method: smoothing plus a direct coarse solve on the lower polynomial degree is the
 p-multigrid of Rønquist & Patera (1987) for spectral elements and of Fidkowski et al.
@@ -112,6 +113,26 @@ def prolongation(parts, dm, el) -> sp.csr_matrix:
     )
 
 
+def reversed_order(K: sp.csr_matrix) -> sp.csr_matrix:
+    """``J K J`` with ``J`` the reversal of the unknowns' order, as a CSR with sorted
+    indices (rows and each row's entries read backwards: no sort).
+
+    Why: pyamg's backward Gauss–Seidel sweep walks the matrix from its last row to its
+    first, which runs 2.2x slower than the forward sweep (measured on a 218k-unknown TET10
+    matrix: 39 against 18 ms; the memory is read in descending order).  A forward sweep on
+    ``J K J`` of ``J b`` from ``J x`` is the backward sweep, for one more copy of K.
+    """
+    n = K.shape[0]
+    return sp.csr_matrix(
+        (
+            K.data[::-1].copy(),
+            (n - 1 - K.indices[::-1]).astype(K.indices.dtype),
+            (K.nnz - K.indptr[::-1]).astype(K.indptr.dtype),
+        ),
+        shape=K.shape,
+    )
+
+
 class TwoLevel:
     """The symmetric two-level cycle as a preconditioner ``M(r)`` for CG.
 
@@ -126,6 +147,7 @@ class TwoLevel:
 
         t = time.perf_counter()
         self.K, self.P, self.sweeps = K, P, sweeps
+        self.K_reversed = reversed_order(K)
         self.PT = P.T.tocsr()
         Ac = (self.PT @ K @ P).tocsr()
         upper = sp.triu(Ac, format="csr")
@@ -145,8 +167,12 @@ class TwoLevel:
             gauss_seidel(self.K, X[:, j], B[:, j], iterations=self.sweeps, sweep="forward")
         C = self.coarse.solve(self.PT @ (B - self.K @ X))
         X += self.P @ C.reshape(self.n_coarse, -1)
+        # the backward sweep as a forward sweep on the reversed matrix: the same sweep (to
+        # round-off), 2.2x faster, since memory is then read in ascending order
+        Xr, Br = np.asfortranarray(X[::-1]), np.asfortranarray(B[::-1])
         for j in range(B.shape[1]):
-            gauss_seidel(self.K, X[:, j], B[:, j], iterations=self.sweeps, sweep="backward")
+            gauss_seidel(self.K_reversed, Xr[:, j], Br[:, j], iterations=self.sweeps)
+        X = Xr[::-1]
         return X[:, 0] if R.ndim == 1 else X
 
     def coarse_inverse_step(self, weigh, Rc: np.ndarray) -> np.ndarray:

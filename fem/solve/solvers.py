@@ -127,6 +127,9 @@ SINGLE_FACTOR_SHARE = 0.62
 
 def _have_pardiso() -> bool:
     try:
+        from fem.solve.mkl_pardiso import locate_mkl_runtime
+
+        locate_mkl_runtime()  # before pypardiso's import: it spares its search (1 s)
         import pypardiso  # noqa: F401
     except Exception:
         return False
