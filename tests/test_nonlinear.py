@@ -236,6 +236,86 @@ def test_rigid_offset_pendulum_against_its_closed_form(monkeypatch):
     assert len(tail) >= 2 and all(b < 10 * a_**2 for a_, b in itertools.pairwise(tail))
 
 
+def swinging_bar(coupling: str) -> Model:
+    """A 4 × 4 × 50 mm TET10 bar hanging from RP 'hub' at the origin (its top face coupled
+    to it, kinematically or distributing), the hub on a hinge about z with a 1000 N·mm/rad
+    spring to the fixed RP 'base', and 40 N along +x at RP 'tip', kinematically coupled to
+    the bottom face: it swings by about 59°."""
+    from fem.model import DistributingCoupling
+
+    pts, cells = to_tet10(*box_tet4((2, 10, 2), (4.0, 50.0, 4.0)))
+    pts = pts - [2.0, 50.0, 2.0]
+    n = pts.shape[0]
+    top = np.nonzero(pts[:, 1] > -1e-9)[0]
+    bot = np.nonzero(pts[:, 1] < -50 + 1e-9)[0]
+    couplings = {"kinematic_couplings": (KinematicCoupling("bot", n + 2, bot),)}
+    if coupling == "kinematic":
+        couplings["kinematic_couplings"] += (KinematicCoupling("top", n + 1, top),)
+    else:
+        couplings["distributing_couplings"] = (
+            DistributingCoupling("top", n + 1, top, np.ones(top.size)),
+        )
+    return Model(
+        np.vstack([pts, [[0.0, 0, 0], [0.0, 0, 0], [0.0, -50.0, 0]]]),
+        (Part("bar", "tet10", cells, MAT),),
+        reference_points={"base": n, "hub": n + 1, "tip": n + 2},
+        supports=(Support("ground", np.array([n]), (0, 1, 2, 3, 4, 5), (0.0,) * 6),),
+        connectors=(
+            Connector("pivot", "hinge", n, n + 1, np.array([0, 0, 1.0]), None, {"rx": 1e3}),
+        ),
+        loads=(NodalLoad("F", np.array([n + 2]), np.array([40.0, 0, 0, 0, 0, 0])),),
+        **couplings,
+    )
+
+
+@pytest.mark.parametrize("coupling, limit", [("kinematic", 1e-7), ("distributing", 2e-5)])
+def test_the_constrained_tangent_is_the_derivative_of_the_reduced_residual(coupling, limit):
+    """At the converged state of a large swing (59°), the reduced tangent Tᵀ K T (solid,
+    spring and the kinematic couplings' offset stiffness) against central differences of
+    the reduced residual Tᵀ r, each perturbed state moved by the rotation update and put
+    back on its couplings, and its constraints linearised again there: what Newton's
+    quadratic convergence rests on.  Measured 3e-9 with kinematic couplings (the central
+    differences' own error at h = 1e-5); 5e-6 with the distributing coupling, whose
+    second-order terms the tangent leaves out (the module says so)."""
+    from fem.constraints.elimination import eliminate
+    from fem.solve import nonlinear as nlm
+    from fem.solve.analysis import load_vector
+
+    model = swinging_bar(coupling)
+    nl = solve_nonlinear(model, increments=2)
+    dm = nl.dofmap
+    assert nl.u[dm.offset[model.reference_points["hub"]] + 5] > 0.9  # a large swing
+    kin = nlm._Kinematics(model, dm)
+    f_ext = load_vector(model, dm, list(model.loads))
+
+    def reduced(st):  # (Tᵀ r, T, K) at state st, the constraints linearised there
+        present, gaps = kin.present_model(st, 1.0)
+        el = eliminate(present, dm, gaps)
+        f_spr, K_spr = kin.springs(present, gaps)
+        f_int, K = internal_force_and_tangent(model, dm, st.u)
+        r = f_ext - f_int - f_spr
+        K = K + K_spr + kin.offset_stiffness(st, r)
+        return el.T.T @ r, el.T, K
+
+    st = nlm._State(nl.u.copy(), 1.0)
+    rr, T, K = reduced(st)
+    assert np.linalg.norm(rr) <= 1e-8 * 40.0  # converged
+    Kr = T.T @ K @ T
+    rng = np.random.default_rng(5)
+    h = 1e-5
+    for _ in range(2):
+        v = rng.standard_normal(Kr.shape[0])
+        v /= np.linalg.norm(v)
+        side = []
+        for sign in (1.0, -1.0):
+            moved = st.copy()
+            kin.update(moved, T @ (sign * h * v))
+            kin.restore(moved)
+            side.append(reduced(moved)[0])
+        fd = -(side[0] - side[1]) / (2 * h)
+        assert np.linalg.norm(fd - Kr @ v) <= limit * np.linalg.norm(Kr @ v)
+
+
 def test_couplings_and_connectors_at_a_tiny_load_reproduce_the_linear_step():
     """The TET10 bar of test_pmg with a kinematic coupling at its tip, a distributing
     coupling on its top face and a hinge with springs between two reference points, loaded

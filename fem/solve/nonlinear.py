@@ -56,10 +56,11 @@ remaining prescribed increments and the connectors' gaps.  The factorisation is 
 while each iteration cuts the residual at least tenfold (a nearly linear model, e.g. a
 robot under its working load: one factorisation for the step), else refreshed.
 
-Scope: solids (TET4/TET10) with supports, point and surface loads, gravity, kinematic and
-distributing couplings (on all translations; rotations too on 6-DOF nodes) and
-connectors.  Beams, shells (corotational forms) and ties are refused with a message
-rather than linearised silently.
+Scope: solids (TET4/TET10) and beams (corotational, :mod:`fem.elements.corotational`)
+with supports, point and surface loads, gravity, kinematic and distributing couplings (on
+all translations; rotations too on 6-DOF nodes) and connectors.  Shells (their
+corotational form is missing) and ties are refused with a message rather than linearised
+silently.
 """
 
 from __future__ import annotations
