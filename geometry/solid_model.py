@@ -1543,8 +1543,9 @@ def mesh_solids(
 
     ``fillets`` receives what :func:`build_occ` says of them; a body whose fillets gmsh
     cannot mesh is meshed without them (reported with radius 0).  A body without fillets
-    that gmsh leaves with inverted TET10 is meshed again at :data:`RETRY_SIZE` of its
-    element size (up to :data:`RETRIES` times); ``notes`` receives a line for each.
+    that gmsh cannot mesh, or leaves with inverted TET10, is meshed again at
+    :data:`RETRY_SIZE` of its element size (up to :data:`RETRIES` times); ``notes``
+    receives a line for each.
 
     Element size: ``lay.sizes[body]`` on every point of the body, and at most
     2π r / :func:`_curvature_elements` on a face of curvature radius r (fillets too).
@@ -1566,7 +1567,10 @@ def mesh_solids(
             if e.body not in unfilleted and any(got.get(e.body, {}).values()):
                 unfilleted.add(e.body)
                 continue
-            if e.inverted and finer.get(e.body, 0) < RETRIES:
+            # inverted TET10, or a surface mesh the volume mesher refuses ("a segment and a
+            # facet intersect": a slender tube at a coarse size factor): a finer mesh of
+            # the same body is a different mesh, and usually a good one
+            if finer.get(e.body, 0) < RETRIES:
                 finer[e.body] = finer.get(e.body, 0) + 1
                 continue
             raise
@@ -1574,8 +1578,9 @@ def mesh_solids(
             fillets.update(got)
         if notes is not None:
             notes += [
-                f"body {bn!r}: gmsh left inverted TET10 at its element size, so it is meshed "
-                f"at {RETRY_SIZE**k:.3g} of it ({sizes[bn]:.3g} mm)"
+                f"body {bn!r}: gmsh could not mesh it well at its element size (inverted "
+                f"TET10 or an invalid surface mesh), so it is meshed at {RETRY_SIZE**k:.3g} of "
+                f"it ({sizes[bn]:.3g} mm)"
                 for bn, k in finer.items()
             ]
         return mesh
