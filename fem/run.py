@@ -335,7 +335,8 @@ def run_case(
         with timer.stage("write vtu", "beside the images" if draw else ""):
             mesh = vtu_mesh(sol)
             # meshio's writing is mostly zlib, which releases the GIL: it runs in a thread
-            # while the images render (measured at 220k DOFs: 0.5 s of 0.53 hidden)
+            # while the images render (at 220k DOFs this stage went from 0.53 s to 0.01 s,
+            # the images' from 1.62 s to 1.66 s)
             writer = ThreadPoolExecutor(1, thread_name_prefix="write-vtu")
             vtu_written = writer.submit(mesh.write, tmp / "model.vtu")
         try:

@@ -1454,7 +1454,11 @@ def _inverted(tag: int) -> int:
     return int(np.count_nonzero((q <= 0.0) | (volume <= 0.0)))
 
 
-class BodyMeshError(RuntimeError):
+class MeshingError(RuntimeError):
+    """gmsh could not mesh the bodies."""
+
+
+class BodyMeshError(MeshingError):
     """gmsh could not mesh one body (``body``); ``inverted``: it meshed, but left inverted
     TET10 that its optimiser could not untangle."""
 
@@ -1472,7 +1476,7 @@ def _generate(vols: dict[str, list[int]]) -> None:
     high-order curving are untangled by gmsh's high-order optimiser on their volume.
 
     Raises:
-        RuntimeError: a face or body still fails with the last algorithm, or stays inverted.
+        MeshingError: a face or body still fails with the last algorithm, or stays inverted.
     """
     import re
 
@@ -1514,7 +1518,7 @@ def _generate(vols: dict[str, list[int]]) -> None:
             bump(faces_of[bn], "; ".join(errors))
         mesh.clear()
     else:
-        raise RuntimeError(f"gmsh could not mesh the bodies: {'; '.join(errors)}")
+        raise MeshingError(f"gmsh could not mesh the bodies: {'; '.join(errors)}")
     for bn, v in vols.items():
         bad = [t for t in v if _inverted(t)]
         if bad:
@@ -1551,7 +1555,7 @@ def mesh_solids(
     2π r / :func:`_curvature_elements` on a face of curvature radius r (fillets too).
 
     Raises:
-        RuntimeError: gmsh could not mesh a body (:func:`_generate`).
+        MeshingError: gmsh could not mesh a body (:func:`_generate`).
     """
     unfilleted: set[str] = set()
     finer: dict[str, int] = {}

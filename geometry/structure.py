@@ -335,27 +335,19 @@ def map_extras(case: AthenaCase):
     return extras
 
 
-def _has(data: Any, keys: tuple[str, ...]) -> bool:
-    """Whether the case mapping has the nested key ``keys``."""
-    for k in keys:
-        if not isinstance(data, dict) or k not in data:
-            return False
-        data = data[k]
-    return True
-
-
 def build(path: Path, data: dict[str, Any], lines: dict) -> GeneratedCase:
     """Entry point (``athena_fem.architectures``): read data of a robot case file."""
+    from geometry.solid_model import MeshingError  # (gmsh is imported when meshing)
+
     case = case_from_data(data, Path(path), lines)
     try:
         return generated_case(case)
-    except RuntimeError as exc:  # gmsh could not mesh a body, even finer (solid_model)
+    except MeshingError as exc:  # gmsh could not mesh a body, even finer
         body = getattr(exc, "body", None)
         raise InputError(
             "the solid model cannot be meshed" + (f" (body {body!r})" if body else "") + f": {exc}",
-            casefile.where(Path(path), lines, ("structure", "solid", "size_factor"))
-            if _has(data, ("structure", "solid", "size_factor"))
-            else casefile.where(Path(path), lines, ("structure",)),
+            # the size factor's line, or its section's when the file leaves it at 1
+            casefile.where(Path(path), lines, ("structure", "solid", "size_factor")),
             "give a smaller structure.solid.size_factor (the default is 1; a finer mesh is a "
             "different mesh), or run the beam model (structure.fidelity: beam)",
         ) from None
