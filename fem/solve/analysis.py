@@ -144,13 +144,15 @@ def assemble(
         pending.clear()
         return K
 
-    def share(part, cells, nc):  # one thread's share of a chunk: its CSR and gravity
+    def chunk(part, cells, nc):  # element matrices, their DOFs, the cells' gravity load
         X = model.points[cells]
         dofs = dm.element_dofs(cells, nc)
-        Ks = assemble_matrix(elements.stiffness(part, X), dofs, n)
-        if acc is None:
-            return Ks, None
-        return Ks, assemble_vector(elements.body_load(part, X, acc), dofs, n)
+        fe = None if acc is None else assemble_vector(elements.body_load(part, X, acc), dofs, n)
+        return elements.stiffness(part, X), dofs, fe
+
+    def share(part, cells, nc):  # one thread's share of a chunk: its CSR and gravity
+        ke, dofs, fe = chunk(part, cells, nc)
+        return assemble_matrix(ke, dofs, n), fe
 
     beams = [p for p in model.parts if p.kind == "beam2"]
     grouped = len(beams) > 1 and sum(p.cells.shape[0] for p in beams) <= CHUNK_CELLS
@@ -160,8 +162,7 @@ def assemble(
         pending.append((elements.beam_parts_stiffness(beams, model.points), dofs))
         if acc is not None:
             fg += assemble_vector(elements.beam_parts_body_load(beams, model.points, acc), dofs, n)
-    pool = None
-    try:
+    with ThreadPoolExecutor(WORKERS, thread_name_prefix="assemble") as pool:  # threads: lazily
         for part in model.parts:
             if grouped and part.kind == "beam2":
                 continue
@@ -169,24 +170,18 @@ def assemble(
             for s in range(0, part.cells.shape[0], CHUNK_CELLS):
                 cells = part.cells[s : s + CHUNK_CELLS]
                 if WORKERS > 1 and cells.shape[0] >= THREAD_CELLS:
-                    if pool is None:
-                        pool = ThreadPoolExecutor(WORKERS, thread_name_prefix="assemble")
                     shares = np.array_split(cells, WORKERS)
-                    for Ks, fs in pool.map(share, [part] * WORKERS, shares, [nc] * WORKERS):
+                    for Ks, fe in pool.map(share, [part] * WORKERS, shares, [nc] * WORKERS):
                         K = K + Ks
-                        if fs is not None:
-                            fg += fs
+                        if fe is not None:
+                            fg += fe
                     continue
-                X = model.points[cells]
-                dofs = dm.element_dofs(cells, nc)
-                pending.append((elements.stiffness(part, X), dofs))
+                ke, dofs, fe = chunk(part, cells, nc)
+                pending.append((ke, dofs))
                 if sum(k.size for k, _ in pending) >= FLUSH_ENTRIES:
                     K = flush(K)  # a big chunk goes at once: no two chunks' matrices alive
-                if acc is not None:
-                    fg += assemble_vector(elements.body_load(part, X, acc), dofs, n)
-    finally:
-        if pool is not None:
-            pool.shutdown()
+                if fe is not None:
+                    fg += fe
     K = sp.csr_matrix(flush(K))
     K.sum_duplicates()
     K.sort_indices()
