@@ -472,7 +472,10 @@ def _buckling_step(case, model, tmp: Path, name: str, notes, timer, images, came
         timer.warn(notes[-1])
     bs = buckling(model, case.step.modes, solver=case.solver.method, timer=timer)
     if bs.factors.size == 0:
-        notes = [*notes, "buckling: no positive load factor (the loads stiffen every mode)"]
+        notes = [
+            *notes,
+            "buckling: no positive load factor (the loads stiffen every mode or stress none)",
+        ]
         timer.warn(notes[-1])
     outputs = (
         lambda path: write_buckling_vtu(path, bs),

@@ -270,3 +270,29 @@ def run_ccx(ccx: str, cwd, stem: str) -> None:
         check=True,
         env={"OMP_NUM_THREADS": "1", "PATH": "/usr/bin:/bin"},
     )
+
+
+def grid(nx: int, ny: int, a: float = 1.0, b: float = 1.0, jitter: float = 0.0, seed: int = 0):
+    """Structured triangulation of [0, a] x [0, b] in the xy-plane.
+
+    Diagonals alternate between neighbouring quads so the mesh has no preferred
+    direction; ``jitter`` moves interior nodes by up to that fraction of a cell.
+
+    Returns:
+        points ``(n, 3)``, triangles ``(m, 3)`` (counter-clockwise, normal +z).
+    """
+    xs, ys = np.meshgrid(np.linspace(0, a, nx + 1), np.linspace(0, b, ny + 1), indexing="xy")
+    pts = np.column_stack([xs.ravel(), ys.ravel(), np.zeros(xs.size)])
+    if jitter:
+        rng = np.random.default_rng(seed)
+        inner = (xs.ravel() > 0) & (xs.ravel() < a) & (ys.ravel() > 0) & (ys.ravel() < b)
+        step = np.array([a / nx, b / ny])
+        pts[inner, :2] += jitter * step * rng.uniform(-1, 1, (inner.sum(), 2))
+    i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="xy")
+    i, j = i.ravel(), j.ravel()
+    n00, n10 = i + (nx + 1) * j, i + 1 + (nx + 1) * j
+    n01, n11 = n00 + nx + 1, n10 + nx + 1
+    flip = (i + j) % 2 == 1
+    t1 = np.where(flip[:, None], np.column_stack([n00, n10, n01]), np.column_stack([n00, n10, n11]))
+    t2 = np.where(flip[:, None], np.column_stack([n10, n11, n01]), np.column_stack([n00, n11, n01]))
+    return pts, np.vstack([t1, t2])

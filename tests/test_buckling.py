@@ -13,16 +13,18 @@ from __future__ import annotations
 import math
 import re
 import shutil
+from pathlib import Path
 
 import meshio
 import numpy as np
 import pytest
-from helpers import box_tet4, material, run_ccx, to_tet10
+from helpers import box_tet4, grid, material, run_ccx, to_tet10
 
-from fem.elements.geometric import solid_geometric_stiffness
+from fem.case.schema import StepSpec
+from fem.elements.geometric import shell_geometric_stiffness, solid_geometric_stiffness
 from fem.elements.sections import circle
+from fem.elements.shell import shell_frames
 from fem.elements.solid import geometry
-from fem.errors import InputError
 from fem.export.deck import export_model
 from fem.model import Gravity, KinematicCoupling, Model, NodalLoad, Part, Support
 from fem.output import jsonio
@@ -147,16 +149,87 @@ def test_tet10_column_buckles_at_the_euler_load(n):
     assert bs.factors == pytest.approx([engesser, engesser], rel=1e-2)
 
 
-def test_shells_are_refused_with_a_fix():
-    pts = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
-    model = Model(
-        pts,
-        (Part("plate", "tri3", np.array([[0, 1, 2]]), MAT, thickness=1.0),),
-        supports=(Support("s", np.array([0, 1]), (0, 1, 2, 3, 4, 5), (0.0,) * 6),),
-        loads=(NodalLoad("P", np.array([2]), np.array([0, -1.0, 0, 0, 0, 0])),),
+def simply_supported_plate(n: int, a: float = 100.0, t: float = 1.0, P: float = 100.0):
+    """A square plate, n × n grid of DKT/Allman triangles, simply supported on all four
+    edges (w = 0 and the rotation about the edge fixed, as the hard support of
+    ``tests/test_shell.py``), compressed along x by P N spread uniformly over the edge
+    x = a (u = 0 on x = 0, v = 0 at one corner: the membrane state is exactly uniform,
+    ``N_xx = −P/a``).  Returns the model and the plate's ``D``."""
+    pts, tris = grid(n, n, a, a)
+    x, y = pts[:, 0], pts[:, 1]
+    on_x = np.flatnonzero((x == 0) | (x == a))
+    on_y = np.flatnonzero((y == 0) | (y == a))
+    right = np.flatnonzero(x == a)
+    share = np.where((y[right] == 0) | (y[right] == a), 0.5, 1.0) / n  # tributary lengths
+    loads = tuple(
+        NodalLoad(f"p{k}", np.array([node]), np.array([-P * w, 0, 0, 0, 0, 0]))
+        for k, (node, w) in enumerate(zip(right, share, strict=True))
     )
-    with pytest.raises(InputError, match="shell"):
-        buckling(model, modes=1)
+    supports = (
+        Support("w", np.union1d(on_x, on_y), (2,), (0.0,)),
+        Support("rx", on_x, (3,), (0.0,)),
+        Support("ry", on_y, (4,), (0.0,)),
+        Support("u", np.flatnonzero(x == 0), (0,), (0.0,)),
+        Support("v", np.flatnonzero((x == 0) & (y == 0)), (1,), (0.0,)),
+    )
+    part = Part("plate", "tri3", tris, MAT, thickness=t)
+    return Model(pts, (part,), supports=supports, loads=loads), MAT.E * t**3 / (
+        12 * (1 - MAT.nu**2)
+    )
+
+
+def test_simply_supported_plate_buckles_at_the_classical_load():
+    """``N_cr = k π² D / b²`` with ``k = (m b/a + a/(m b))²``: 4 for one half-wave on the
+    square plate, 6.25 for two (Timoshenko & Gere §9.2).  Measured on 16 × 16: +1.1e-4
+    and +6.2e-3 (the second mode has half the wavelength); the fundamental is held to
+    1e-3 (the issue asks 1 %), the overtone to 1 %."""
+    a, P = 100.0, 100.0
+    model, D = simply_supported_plate(16, a=a, P=P)
+    bs = buckling(model, modes=2)
+    ncr = np.array([4.0, 6.25]) * math.pi**2 * D / a**2
+    assert bs.factors[0] * P / a == pytest.approx(ncr[0], rel=1e-3)
+    assert bs.factors[1] * P / a == pytest.approx(ncr[1], rel=1e-2)
+    # the fundamental mode is sin(πx/a) sin(πy/a)
+    x, y = model.points[:, 0], model.points[:, 1]
+    w = bs.modes[0, :, 2] / bs.modes[0, np.argmax(np.abs(bs.modes[0, :, 2])), 2]
+    assert w == pytest.approx(np.sin(math.pi * x / a) * np.sin(math.pi * y / a), abs=2e-3)
+    assert np.all(bs.residuals < 1e-8)
+
+
+def test_plate_buckling_load_converges_as_h_squared():
+    """The linear interpolation of the deflection in K_σ converges as h².  The overtone
+    (two half-waves, k = 6.25) shows it cleanly: errors +7.8e-2, +2.3e-2, +6.1e-3 at 4,
+    8, 16 elements per side (slopes 1.77, 1.92).  The fundamental's error changes sign
+    (−1.5e-2, −8.4e-4, +1.1e-4) where the DKT's own error, of the other sign, takes
+    over, so it gives no clean slope.  Held: the 8 → 16 slope within 0.2 of 2."""
+    a, P = 100.0, 100.0
+    errs = []
+    for n in (8, 16):
+        model, D = simply_supported_plate(n, a=a, P=P)
+        factor = buckling(model, modes=2).factors[1]
+        errs.append(factor * P / a / (6.25 * math.pi**2 * D / a**2) - 1)
+    rate = math.log(errs[0] / errs[1]) / math.log(2.0)
+    assert rate == pytest.approx(2.0, abs=0.2), errs
+
+
+def test_shell_geometric_stiffness_is_the_initial_stress_work():
+    """On a linear field u = G x (x in the element's plane, G any 3 × 3), the work
+    ``uᵀ K_σ u`` equals ``A Σ_k (G_k · N · G_k)`` with G_k the in-plane gradient of
+    component k, for a tilted triangle and a full membrane force N."""
+    rng = np.random.default_rng(3)
+    Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    X = (np.array([[0.0, 0, 0], [3, 0.5, 0], [1, 2.5, 0]]) @ Q.T)[None]
+    N = np.array([[[2.0, -0.7], [-0.7, 1.3]]])
+    Gm = rng.normal(size=(3, 3))
+    u = np.zeros((3, 6))
+    u[:, :3] = X[0] @ Gm.T
+    kg = shell_geometric_stiffness(X, N)[0]
+    R = shell_frames(X)[0]
+    G_loc = Gm @ R[:2].T  # (3 components, 2 local in-plane directions)
+    area = 0.5 * np.linalg.norm(np.cross(X[0, 1] - X[0, 0], X[0, 2] - X[0, 0]))
+    expect = area * np.einsum("ki,ij,kj->", G_loc, N[0], G_loc)
+    assert u.ravel() @ kg @ u.ravel() == pytest.approx(expect, rel=1e-12)
+    assert np.allclose(kg, kg.T)
 
 
 def test_buckling_step_from_a_case_file(tmp_path):
@@ -191,6 +264,20 @@ def test_buckling_step_from_a_case_file(tmp_path):
     assert {"displacement", "buckling_mode_1", "buckling_mode_3"} <= set(vtu.point_data)
     assert (out / "buckling_modes.png").stat().st_size > 1000
     assert "Load factors" in (out / "report.md").read_text()
+
+
+def test_a_plate_bent_by_pressure_has_nothing_to_buckle(tmp_path):
+    """The verification plate (in-plane edges held, pressure across): its preload has no
+    membrane force, so K_σ is zero and there is no factor, a warning instead of ARPACK's
+    zero-start-vector error; the buckling step's own default of 5 modes applies when the
+    step names none (the case is frozen once validated: the default is set before)."""
+    case = Path(__file__).resolve().parents[1] / "cases" / "verification" / "plate.yaml"
+    out = tmp_path / "out"
+    assert main([str(case), "--set", "step.type=buckling", "--out", str(out), "--quiet"]) == 0
+    res = jsonio.loads_strict((out / "results.json").read_text())
+    assert res["buckling_factors"] == [] and res["lowest_buckling_factor"] is None
+    assert any("stress none" in w for w in res["warnings"])
+    assert StepSpec(type="buckling").modes == 5 and StepSpec(type="frequency").modes == 10
 
 
 CCX = shutil.which("ccx")

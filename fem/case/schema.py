@@ -264,7 +264,7 @@ class StepSpec(Strict):
         doc="static: the loads' linear response; frequency: natural frequencies and mode "
         "shapes of the supported model (loads are not used; Abaqus *FREQUENCY); buckling: "
         "load factors and modes of linear buckling about the static state of the loads "
-        "(Abaqus *BUCKLE; solids and beams)",
+        "(Abaqus *BUCKLE; solids, beams and shells)",
     )
     modes: int = F(
         10,
@@ -285,14 +285,21 @@ class StepSpec(Strict):
         1e-8, doc="nlgeom: relative residual and increment norms of convergence", gt=0, lt=1e-2
     )
 
+    @model_validator(mode="before")
+    @classmethod
+    def _buckling_modes(cls, data):
+        # a buckling step's own default (5, not 10); set before validation because the
+        # model is frozen afterwards
+        if isinstance(data, dict) and data.get("type") == "buckling" and "modes" not in data:
+            return {**data, "modes": 5}
+        return data
+
     @model_validator(mode="after")
     def _modes(self):
         if self.type == "static" and "modes" in self.model_fields_set:
             raise ValueError(
                 "modes applies to a frequency or buckling step (type: frequency or buckling)"
             )
-        if self.type == "buckling" and "modes" not in self.model_fields_set:
-            self.modes = 5
         if self.type != "static" and self.nlgeom:
             raise ValueError("nlgeom applies to a static step (type: static)")
         nl_keys = {"increments", "tolerance"} & self.model_fields_set

@@ -1,4 +1,4 @@
-"""Geometric (initial-stress) stiffness of solids and beams: the buckling step's K_σ.
+"""Geometric (initial-stress) stiffness of solids, beams and shells: the buckling step's K_σ.
 
 Linearising the Green–Lagrange strain about a prestressed state σ⁰ adds to the virtual
 work the term ∫ σ⁰_ij ∂_i δu_k ∂_j u_k dV (the initial-stress term of the total or
@@ -16,6 +16,16 @@ material; linear buckling solves (K + λ K_σ) φ = 0 for the load factor λ.
   lateral–torsional buckling) are left out.  N is the mean of the two end values (a
   self-weight varies it along the element).  K_σ is that of the cubic field also on
   the shear-flexible beams (their K keeps its shear flexibility).
+* **Shells** (flat triangles, :mod:`fem.elements.shell`): the membrane force N⁰ (the
+  element's mean, N/mm) acting on the in-plane gradients of all three translations,
+  interpolated linearly from the corner nodes,
+  ``K_σ[(a,i),(b,j)] = δ_ij A ∇L_a · N⁰ · ∇L_b`` — the flat shell's
+  ``∫ N⁰_αβ ∂_α δu_k ∂_β u_k dA`` (Bathe ch. 6, as above, integrated through the
+  thickness), with the through-thickness bending stress's part (zero mean) left out.
+  The DKT's own deflection field is cubic on the edges; the linear interpolation of the
+  corner deflections converges to it, so the buckling loads converge as h² (measured
+  on the simply supported plate, ``tests/test_buckling.py``).  The rotations get no
+  geometric stiffness.
 
 Units: N/mm (translations), N (mixed), N·mm (rotations), like K.
 """
@@ -24,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fem.elements import beam, solid
+from fem.elements import beam, shell, solid
 
 
 def solid_geometric_stiffness(geo: solid.Geometry, sigma: np.ndarray) -> np.ndarray:
@@ -41,6 +51,28 @@ def solid_geometric_stiffness(geo: solid.Geometry, sigma: np.ndarray) -> np.ndar
     for i in range(3):  # δ_ij: the same scalar block on each component
         K[:, :, i, :, i] = H
     return K.reshape(n, 3 * a, 3 * a)
+
+
+def shell_geometric_stiffness(X: np.ndarray, N: np.ndarray) -> np.ndarray:
+    """``(n_cells, 18, 18)`` K_σ of flat shell triangles, global DOFs ``[u θ]`` per node.
+
+    Args:
+        X: ``(n_cells, 3, 3)`` node coordinates, mm.
+        N: ``(n_cells, 2, 2)`` membrane force in each element's local frame
+            (:func:`fem.elements.shell.shell_membrane_force`), N/mm.
+    """
+    R = shell.shell_frames(X)
+    xl = np.einsum("nij,naj->nai", R, X - X[:, :1])[:, :, :2]
+    x, y = xl[..., 0], xl[..., 1]
+    two_a = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0])
+    # ∇L_a = (y_b − y_c, x_c − x_b) / 2A over the cyclic (a, b, c)
+    b, c = [1, 2, 0], [2, 0, 1]
+    grad = np.stack([y[:, b] - y[:, c], x[:, c] - x[:, b]], axis=2) / two_a[:, None, None]
+    H = 0.5 * two_a[:, None, None] * np.einsum("nai,nij,nbj->nab", grad, N, grad)
+    K = np.zeros((X.shape[0], 3, 6, 3, 6))
+    for i in range(3):  # δ_ij; a rotation-invariant block, the same in global axes
+        K[:, :, i, :, i] = H
+    return K.reshape(-1, 18, 18)
 
 
 def beam_local_geometric_stiffness(

@@ -39,6 +39,8 @@ __all__ = [
     "DRILLING_PENALTY",
     "shell_body_load",
     "shell_frames",
+    "shell_local_stiffness",
+    "shell_membrane_force",
     "shell_pressure_load",
     "shell_stiffness",
     "shell_stress",
@@ -265,19 +267,16 @@ def _btdb(b: np.ndarray, d: np.ndarray) -> np.ndarray:
     return b.reshape(n, nq * nc, m).transpose(0, 2, 1) @ db
 
 
-def shell_stiffness(X: np.ndarray, thickness, E: float, nu: float) -> np.ndarray:
-    """Element stiffness matrices in the global frame.
+def shell_local_stiffness(X: np.ndarray, thickness, E, nu) -> tuple[np.ndarray, np.ndarray]:
+    """Element stiffness matrices in each element's own frame (:func:`shell_frames`).
 
-    Args:
-        X: ``(n, 3, 3)`` node coordinates, mm.
-        thickness: ``(n,)`` or scalar shell thickness t, mm.
-        E: ``(n,)`` or scalar Young's modulus, MPa.
-        nu: ``(n,)`` or scalar Poisson's ratio.
+    Args: as :func:`shell_stiffness`.
 
     Returns:
-        ``(n, 18, 18)`` stiffness, N/mm (N·mm/rad for rotations), DOF order
-        ``[ux uy uz rx ry rz]`` per node, node-major.  Membrane ``t ∫ BmᵀC Bm`` +
-        bending ``t³/12 ∫ BbᵀC Bb`` + drilling penalty, rotated as ``Tᵀ K T``.
+        ``R`` ``(n, 3, 3)`` the frames (rows: local axes) and ``k_l`` ``(n, 18, 18)``
+        the stiffness on the local DOFs ``[u v w θx θy θz]`` per node, node-major:
+        membrane ``t ∫ BmᵀC Bm`` + bending ``t³/12 ∫ BbᵀC Bb`` + drilling penalty.  The
+        corotational shells (:mod:`fem.elements.corotational`) use it as it is.
     """
     X = np.asarray(X, dtype=float)
     R, xl, area = _local_geometry(X)
@@ -301,11 +300,55 @@ def shell_stiffness(X: np.ndarray, thickness, E: float, nu: float) -> np.ndarray
     kl = np.zeros((n, 18, 18))
     kl[:, _MEM[:, None], _MEM[None, :]] = km
     kl[:, _BEN[:, None], _BEN[None, :]] = kb
+    return R, kl
+
+
+def shell_stiffness(X: np.ndarray, thickness, E: float, nu: float) -> np.ndarray:
+    """Element stiffness matrices in the global frame.
+
+    Args:
+        X: ``(n, 3, 3)`` node coordinates, mm.
+        thickness: ``(n,)`` or scalar shell thickness t, mm.
+        E: ``(n,)`` or scalar Young's modulus, MPa.
+        nu: ``(n,)`` or scalar Poisson's ratio.
+
+    Returns:
+        ``(n, 18, 18)`` stiffness, N/mm (N·mm/rad for rotations), DOF order
+        ``[ux uy uz rx ry rz]`` per node, node-major: :func:`shell_local_stiffness`
+        rotated as ``Tᵀ K T``.
+    """
+    R, kl = shell_local_stiffness(X, thickness, E, nu)
+    n = kl.shape[0]
     # Tᵀ K T as Rᵀ K_ab R on the 3×3 blocks, two pairwise contractions (measured
     # faster than dense 18×18 batched matmuls and than a 3-operand einsum)
     k = np.einsum("nki,nakbl->naibl", R, kl.reshape(n, 6, 3, 6, 3))
     k = np.einsum("naibl,nlj->naibj", k, R).reshape(n, 18, 18)
     return 0.5 * (k + k.transpose(0, 2, 1))
+
+
+def shell_membrane_force(X: np.ndarray, Ue: np.ndarray, thickness, E, nu) -> np.ndarray:
+    """Mean membrane force of each element, in its local frame (the buckling preload).
+
+    ``N = t C ε_m`` averaged over the element: the Allman strain is linear, so its mean
+    is the mean of the edge-midpoint values.
+
+    Args:
+        X: ``(n, 3, 3)`` node coordinates, mm; Ue: ``(n, 18)`` element displacements,
+            global frame; thickness, E, nu: as :func:`shell_stiffness`.
+
+    Returns:
+        ``(n, 2, 2)`` ``[[N_xx, N_xy], [N_xy, N_yy]]``, N/mm, local axes x, y.
+    """
+    X = np.asarray(X, dtype=float)
+    R, xl, area = _local_geometry(X)
+    n = X.shape[0]
+    t = _per_cell(thickness, n, "thickness")
+    E, nu = _material(E, nu, n)
+    ul = np.einsum("nij,naj->nai", R, np.asarray(Ue, dtype=float).reshape(n, 6, 3)).reshape(n, 18)
+    bm, _ = _local_operators(xl, area, _QP)
+    eps = np.einsum("nqci,ni->nc", bm, ul[:, _MEM]) / 3.0
+    s = np.einsum("ncd,nd->nc", _plane_stress(E, nu), eps) * t[:, None]
+    return np.stack([s[:, [0, 2]], s[:, [2, 1]]], axis=1)
 
 
 def shell_body_load(X: np.ndarray, mass_per_area, acceleration) -> np.ndarray:

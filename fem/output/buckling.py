@@ -103,7 +103,8 @@ def write_buckling_reports(
             + (
                 f"Lowest factor {lowest:.6g}."
                 if lowest is not None
-                else "No positive factor: the loads stiffen every mode (no buckling)."
+                else "No positive factor: the loads stiffen every mode or stress none "
+                "(no buckling)."
             )
         )
     )
@@ -136,7 +137,10 @@ def buckling_summary(res: dict) -> str:
     """The terminal summary of a buckling step."""
     lines = [f"case                                  {res['case']} (buckling step)"]
     if not res["modes"]:
-        lines.append("buckling                              none (the loads stiffen every mode)")
+        lines.append(
+            "buckling                              none (the loads stiffen every mode "
+            "or stress none)"
+        )
     for m in res["modes"][:6]:
         lines.append(f"buckling mode {m['mode']:<24d}factor {m['factor']:.6g}")
     lines.append(f"unknowns                              {res['unknowns']:,}")

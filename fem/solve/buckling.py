@@ -33,7 +33,7 @@ from fem import elements
 from fem.assembly import assemble_matrix
 from fem.constraints.elimination import Elimination
 from fem.dofs import DofMap
-from fem.elements import geometric, solid
+from fem.elements import geometric, shell, solid
 from fem.errors import InputError, SolverError
 from fem.model import Model
 from fem.progress import Timer, null_timer
@@ -78,23 +78,13 @@ class BucklingSolution:
 
 def geometric_stiffness(model: Model, dm: DofMap, u: np.ndarray) -> sp.csr_matrix:
     """K_σ ``(n_dofs, n_dofs)`` of the stress state of displacement ``u`` ``(n_dofs,)``
-    (plus, on beams, the fixed-end forces of the model's gravity, like their stresses).
-
-    Raises:
-        InputError: a shell part (no geometric stiffness for shells yet).
-    """
+    (plus, on beams, the fixed-end forces of the model's gravity, like their stresses;
+    on shells, the membrane force of ``u``)."""
     acc = None if model.gravity is None else np.asarray(model.gravity.acceleration, float)
     K = sp.csr_matrix((dm.n_dofs, dm.n_dofs))
     for part in model.parts:
         fam = elements.family(part.kind)
         nc = elements.n_comp(part)
-        if part.kind == "tri3":
-            raise InputError(
-                f"buckling: part {part.name!r} is a shell, and shells have no geometric "
-                "stiffness here yet",
-                None,
-                "model the part with solids (TET10) or beams for a buckling step",
-            )
         for s in range(0, part.cells.shape[0], CHUNK_CELLS):
             cells = part.cells[s : s + CHUNK_CELLS]
             X = model.points[cells]
@@ -105,6 +95,12 @@ def geometric_stiffness(model: Model, dm: DofMap, u: np.ndarray) -> sp.csr_matri
                 m = part.material
                 sig = solid.stress(solid.strain(geo, ue[..., :3]), m.E, m.nu)
                 kg = geometric.solid_geometric_stiffness(geo, sig)
+            elif part.kind == "tri3":
+                m = part.material
+                N = shell.shell_membrane_force(
+                    X, ue.reshape(len(cells), -1), part.thickness, m.E, m.nu
+                )
+                kg = geometric.shell_geometric_stiffness(X, N)
             else:  # beam2
                 st = fam.stress(part, X, ue, acc)
                 ends = st.end_forces  # (e, 2, 6): N, Vy, Vz, T, My, Mz at both ends
@@ -127,7 +123,7 @@ def buckling(
     Raises:
         MechanismError, SolverError: from the preload (:func:`analyse`), or a mode whose
             residual is above :data:`RESIDUAL_TOLERANCE`.
-        InputError: shells; a model without loads.
+        InputError: a model without loads.
     """
     timer = timer or null_timer()
     if not model.loads and model.gravity is None:
@@ -148,7 +144,12 @@ def buckling(
     k = int(min(modes, n))
     info: dict = {"unknowns": n}
     with timer.stage("eigen", f"{k} buckling modes, {n:,} unknowns"):
-        if n <= DENSE_LIMIT:
+        if Kgr.count_nonzero() == 0:
+            # no stress to buckle under (a plate bent by pressure has no membrane force):
+            # no factor, as under tension; ARPACK would stop on a zero starting vector
+            mu, phi = np.zeros(0), np.zeros((n, 0))
+            info["eigensolver"] = "none (K_σ is zero)"
+        elif n <= DENSE_LIMIT:
             mu, phi = la.eigh(-Kgr.toarray(), Kr.toarray())
             info["eigensolver"] = "dense (scipy.linalg.eigh)"
         else:
