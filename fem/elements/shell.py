@@ -326,6 +326,18 @@ def shell_stiffness(X: np.ndarray, thickness, E: float, nu: float) -> np.ndarray
     return 0.5 * (k + k.transpose(0, 2, 1))
 
 
+def _local_state(X: np.ndarray, Ue: np.ndarray, thickness, E, nu):
+    """Frames, local coordinates and areas (:func:`_local_geometry`), per-cell thickness
+    and material, and the element displacements ``(n, 18)`` in the local frames."""
+    X = np.asarray(X, dtype=float)
+    R, xl, area = _local_geometry(X)
+    n = X.shape[0]
+    t = _per_cell(thickness, n, "thickness")
+    E, nu = _material(E, nu, n)
+    ul = np.einsum("nij,naj->nai", R, np.asarray(Ue, dtype=float).reshape(n, 6, 3)).reshape(n, 18)
+    return R, xl, area, t, E, nu, ul
+
+
 def shell_membrane_force(X: np.ndarray, Ue: np.ndarray, thickness, E, nu) -> np.ndarray:
     """Mean membrane force of each element, in its local frame (the buckling preload).
 
@@ -339,12 +351,7 @@ def shell_membrane_force(X: np.ndarray, Ue: np.ndarray, thickness, E, nu) -> np.
     Returns:
         ``(n, 2, 2)`` ``[[N_xx, N_xy], [N_xy, N_yy]]``, N/mm, local axes x, y.
     """
-    X = np.asarray(X, dtype=float)
-    R, xl, area = _local_geometry(X)
-    n = X.shape[0]
-    t = _per_cell(thickness, n, "thickness")
-    E, nu = _material(E, nu, n)
-    ul = np.einsum("nij,naj->nai", R, np.asarray(Ue, dtype=float).reshape(n, 6, 3)).reshape(n, 18)
+    _, xl, area, t, E, nu, ul = _local_state(X, Ue, thickness, E, nu)
     bm, _ = _local_operators(xl, area, _QP)
     eps = np.einsum("nqci,ni->nc", bm, ul[:, _MEM]) / 3.0
     s = np.einsum("ncd,nd->nc", _plane_stress(E, nu), eps) * t[:, None]
@@ -412,12 +419,8 @@ def shell_stress(X: np.ndarray, Ue: np.ndarray, thickness, E: float, nu: float) 
         ``(n, 3, 3, 3)`` [cell, layer (bottom, mid, top), i, j] symmetric
         Cauchy stress in global components, MPa.
     """
-    X = np.asarray(X, dtype=float)
-    R, xl, area = _local_geometry(X)
-    n = X.shape[0]
-    t = _per_cell(thickness, n, "thickness")
-    E, nu = _material(E, nu, n)
-    ul = np.einsum("nij,naj->nai", R, np.asarray(Ue, dtype=float).reshape(n, 6, 3)).reshape(n, 18)
+    R, xl, area, t, E, nu, ul = _local_state(X, Ue, thickness, E, nu)
+    n = ul.shape[0]
     bm, bb = _local_operators(xl, area, _CENTROID)
     eps = np.einsum("nci,ni->nc", bm[:, 0], ul[:, _MEM])
     kap = np.einsum("nci,ni->nc", bb[:, 0], ul[:, _BEN])
