@@ -11,8 +11,8 @@ says whether the linear step the table reports is adequate for the robot under i
 working load.  One load increment: at a working load the tangent of the undeformed
 robot serves every iteration (one factorisation; see the solver's module).
 
-A model the nonlinear step cannot take (shell bodies: their corotational form is missing)
-gets the reason instead of a number.  On the solid models the iteration does not
+A model the nonlinear step cannot take (ties, a coupling on some translations only) gets
+the reason instead of a number.  On the solid models the iteration does not
 converge yet (README, "Geometrically nonlinear static step"; issue 13, open).
 """
 

@@ -14,13 +14,13 @@ References that are not the code under test:
 from __future__ import annotations
 
 import itertools
+import math
 import shutil
 
 import numpy as np
 import pytest
-from helpers import box_tet4, material, run_ccx, to_tet10
+from helpers import box_tet4, grid, material, run_ccx, to_tet10
 
-from fem.errors import InputError
 from fem.export.deck import export_model
 from fem.model import Connector, KinematicCoupling, Model, NodalLoad, Part, Support
 from fem.solve.analysis import analyse, build_dofmap
@@ -444,11 +444,98 @@ def test_beams_at_a_tiny_load_and_under_a_rigid_rotation():
     assert np.abs(f).max() <= 1e-8 * np.abs(f_bent).max()
 
 
-def test_shells_are_refused_until_their_corotational_form_exists():
-    pts = np.array([[0.0, 0, 0], [10.0, 0, 0], [0, 10.0, 0]])
-    model = Model(pts, (Part("s", "tri3", np.array([[0, 1, 2]]), MAT, thickness=1.0),))
-    with pytest.raises(InputError, match="corotational"):
-        solve_nonlinear(model)
+STRIP = dict(L=100.0, b=10.0, t=1.0)
+STEEL_NU0 = material(nu=0.0)  # ν = 0: the plate strip bends exactly as a beam of EI = E b t³/12
+
+
+def shell_strip(P: float = 0.0, M: float = 0.0, n: int = 20, nb: int = 2) -> Model:
+    """A 100 × 10 × 1 mm shell strip (n × nb cells of two triangles) along x, clamped at
+    x = 0; at x = L a force P along −z or a moment M about −y spread over the tip nodes
+    (tributary widths), fixed in direction."""
+    L, b, t = STRIP["L"], STRIP["b"], STRIP["t"]
+    pts, tris = grid(n, nb, L, b)
+    tip = np.flatnonzero(pts[:, 0] == L)
+    share = np.where((pts[tip, 1] == 0) | (pts[tip, 1] == b), 0.5, 1.0) / nb
+    loads = tuple(
+        NodalLoad(f"tip{k}", np.array([node]), np.array([0, 0, -P * w, 0, -M * w, 0]))
+        for k, (node, w) in enumerate(zip(tip, share, strict=True))
+    )
+    root = np.flatnonzero(pts[:, 0] == 0)
+    return Model(
+        pts,
+        (Part("strip", "tri3", tris, STEEL_NU0, thickness=t),),
+        supports=(Support("root", root, (0, 1, 2, 3, 4, 5), (0.0,) * 6),),
+        loads=loads,
+    )
+
+
+def _strip_tip(nl) -> np.ndarray:
+    tip = np.flatnonzero(nl.model.points[:, 0] == STRIP["L"])
+    return nl.displacement[tip, :3].mean(axis=0) / STRIP["L"]
+
+
+def test_shells_at_a_tiny_load_under_a_rigid_rotation_and_at_rest():
+    """The corotational triangles: at rest their tangent is the linear shell stiffness
+    (measured 2.2e-7, the second-order differences of B inside it; held to 1e-6); under
+    a finite rigid motion (a turn of 1.57 rad about a random axis and a shift) they carry
+    no force; and at PL²/EI = 1e-6 the nonlinear step gives
+    the linear solution to 1e-6 (the issue's limit; the tip's shortening, second order,
+    is 2e-7 of its deflection there).  That needs the frame's change formed from the
+    motions, not from the present coordinates (``_frame_change``): with the latter, the
+    round-off of the frame (1e-16 of the coordinates) times the membrane stiffness E t
+    left residuals of 1e-5 of this load, and Newton stalled."""
+    from scipy.spatial.transform import Rotation
+
+    from fem.elements.corotational import CorotationalShells
+    from fem.elements.shell import shell_stiffness
+
+    rng = np.random.default_rng(5)
+    X = np.array([[[0.0, 0, 0], [3, 0.5, 0.2], [1, 2.5, -0.3]]]) * 10
+    el = CorotationalShells(X, 0.5, MAT.E, MAT.nu)
+    _, K0 = el.force_and_tangent(np.zeros((1, 3, 3)), np.zeros((1, 3, 3)))
+    K = shell_stiffness(X, 0.5, MAT.E, MAT.nu)[0]
+    assert np.abs(K0[0] - K).max() <= 1e-6 * np.abs(K).max()
+    axis = rng.normal(size=3)
+    R = Rotation.from_rotvec(axis).as_matrix()
+    U = X @ R.T - X + rng.normal(size=3)  # turned and moved
+    f = el.force(U, np.broadcast_to(axis, (1, 3, 3)).copy())
+    bent = el.force(np.zeros((1, 3, 3)), np.broadcast_to([0.0, 1e-4, 0.0], (1, 3, 3)).copy())
+    assert np.abs(f).max() <= 1e-8 * np.abs(bent).max()
+
+    EI = STEEL_NU0.E * STRIP["b"] * STRIP["t"] ** 3 / 12
+    model = shell_strip(P=1e-6 * EI / STRIP["L"] ** 2)
+    lin = analyse(model, "superlu")
+    nl = solve_nonlinear(model, increments=1)
+    assert np.abs(nl.u - lin.u).max() <= 1e-6 * np.abs(lin.u).max()
+
+
+@pytest.mark.parametrize(
+    "alpha",
+    [pytest.param(0.5, marks=pytest.mark.slow), 2.0, pytest.param(10.0, marks=pytest.mark.slow)],
+)
+def test_shell_strip_against_the_elastica(alpha):
+    """The strip as a cantilever under PL²/EI = alpha (ν = 0, so the plate strip is the
+    beam): tip deflection and shortening against the inextensible elastica (solve_bvp).
+    Measured: 1.6e-4, 2.8e-4, 5.5e-4 of the deflection at 0.5, 2, 10 — the 20 × 2 cells'
+    discretisation (the linear strip is 1.5e-4 above beam theory) — held to 1.5e-3 like
+    the beams."""
+    EI = STEEL_NU0.E * STRIP["b"] * STRIP["t"] ** 3 / 12
+    nl = solve_nonlinear(shell_strip(P=alpha * EI / STRIP["L"] ** 2), increments=max(2, int(alpha)))
+    ex, ez = elastica_tip(alpha)
+    tip = _strip_tip(nl)
+    assert np.abs(tip[[0, 2]] - [ex, ez]).max() <= 1.5e-3 * abs(ez)
+    assert abs(tip[1]) <= 1e-6 * abs(ez)  # the load's plane is kept (to the mesh's asymmetry)
+
+
+def test_shell_strip_rolls_into_a_quarter_circle_under_an_end_moment():
+    """M = (π/2) EI/L bends the strip into a quarter circle of radius ρ = EI/M = 2L/π,
+    its tip at (ρ − L, ρ) from where it started (the 20 chords of the arc lie a little
+    outside it: measured 1.6e-4 L; held to 1e-3 L)."""
+    L = STRIP["L"]
+    EI = STEEL_NU0.E * STRIP["b"] * STRIP["t"] ** 3 / 12
+    nl = solve_nonlinear(shell_strip(M=0.5 * math.pi * EI / L), increments=4)
+    rho = 2 * L / math.pi
+    assert _strip_tip(nl) == pytest.approx([(rho - L) / L, 0.0, rho / L], abs=1e-3)
 
 
 def test_nonlinear_step_from_a_case_file(tmp_path):

@@ -274,9 +274,10 @@ class StepSpec(Strict):
     )
     nlgeom: bool = F(
         False,
-        doc="static step: geometrically nonlinear (total Lagrangian, St. Venant-Kirchhoff; "
-        "solids with supports, loads, couplings and connectors, their offsets and frames "
-        "turning; loads keep their direction; Abaqus NLGEOM)",
+        doc="static step: geometrically nonlinear (solids total Lagrangian, St. Venant-"
+        "Kirchhoff; beams and shells corotational; couplings and connectors with their "
+        "offsets and frames turning; loads keep their direction unless they follow; "
+        "Abaqus NLGEOM)",
     )
     increments: int = F(
         5, doc="nlgeom: equal load increments (halved on divergence)", ge=1, le=1000

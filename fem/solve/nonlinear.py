@@ -56,10 +56,11 @@ remaining prescribed increments and the connectors' gaps.  The factorisation is 
 while each iteration cuts the residual at least tenfold (a nearly linear model, e.g. a
 robot under its working load: one factorisation for the step), else refreshed.
 
-Scope: solids (TET4/TET10) and beams (corotational, :mod:`fem.elements.corotational`)
-with supports, point and surface loads, gravity, kinematic and distributing couplings (on
-all translations; rotations too on 6-DOF nodes) and connectors.  Shells (their
-corotational form is missing) and ties are refused with a message rather than linearised
+Scope: solids (TET4/TET10), beams and shells (corotational,
+:mod:`fem.elements.corotational`) with supports, point and surface loads (a shell
+pressure keeps its initial direction and area: a dead load, not a following one),
+gravity, kinematic and distributing couplings (on all translations; rotations too on
+6-DOF nodes) and connectors.  Ties are refused with a message rather than linearised
 silently.
 """
 
@@ -119,18 +120,12 @@ class NonlinearSolution:
 
 
 def _check_scope(model: Model) -> None:
-    bad = [p.name for p in model.parts if p.kind not in ("tet4", "tet10", "beam2")]
-    what = []
-    if bad:
-        what.append(f"shell parts {bad} (their corotational form is missing)")
     if getattr(model, "ties", ()):
-        what.append("ties")
-    if what:
         raise InputError(
-            f"nlgeom: {', '.join(what)} are not in the nonlinear step yet; solids with "
+            "nlgeom: ties are not in the nonlinear step yet; solids, beams and shells with "
             "supports, loads, couplings and connectors are",
             None,
-            "run the linear step, or model those parts as solids",
+            "run the linear step, or join the parts by a shared mesh or couplings",
         )
     for kc in model.kinematic_couplings:
         if not {0, 1, 2} <= set(kc.components):
@@ -367,8 +362,8 @@ def internal_force_and_tangent(
     f = np.zeros(dm.n_dofs)
     K = sp.csr_matrix((dm.n_dofs, dm.n_dofs))
     for part in model.parts:
-        if part.kind == "beam2":
-            fb, kb = _beam_force(part, model.points, dm, u, tangent)
+        if part.kind in ("beam2", "tri3"):
+            fb, kb = _corotational_force(part, model.points, dm, u, tangent)
             f += fb
             if tangent:
                 K = K + kb
@@ -403,17 +398,23 @@ def internal_force_and_tangent(
     return f, (sp.csr_matrix(K) if tangent else None)
 
 
-def _beam_force(part, points: np.ndarray, dm: DofMap, u: np.ndarray, tangent: bool):
-    """The corotational beams' internal force ``(n_dofs,)`` and tangent (or None)."""
-    from fem.elements.corotational import CorotationalBeams
+def _corotational_force(part, points: np.ndarray, dm: DofMap, u: np.ndarray, tangent: bool):
+    """The corotational beams' or shells' internal force ``(n_dofs,)`` and tangent (or
+    None)."""
+    from fem.elements.corotational import CorotationalBeams, CorotationalShells
 
     cells = part.cells
-    m, sec = part.material, part.section
-    el = CorotationalBeams(
-        points[cells], E=m.E, G=m.G, **sec.stiffness_props(), orientation=part.orientation
-    )
+    m = part.material
+    if part.kind == "beam2":
+        sec = part.section
+        el = CorotationalBeams(
+            points[cells], E=m.E, G=m.G, **sec.stiffness_props(), orientation=part.orientation
+        )
+    else:
+        el = CorotationalShells(points[cells], part.thickness, m.E, m.nu)
+    nn = cells.shape[1]
     dofs = dm.element_dofs(cells, 6)
-    ue = u[dofs].reshape(cells.shape[0], 2, 6)
+    ue = u[dofs].reshape(cells.shape[0], nn, 6)
     U, th = ue[:, :, :3], ue[:, :, 3:]
     if not tangent:
         return assemble_vector(el.force(U, th), dofs, dm.n_dofs), None
