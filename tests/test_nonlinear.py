@@ -19,10 +19,10 @@ import shutil
 
 import numpy as np
 import pytest
-from helpers import box_tet4, grid, material, run_ccx, to_tet10
+from helpers import boundary_facets, box_tet4, grid, material, run_ccx, to_tet10
 
 from fem.export.deck import export_model
-from fem.model import Connector, KinematicCoupling, Model, NodalLoad, Part, Support
+from fem.model import Connector, KinematicCoupling, Model, NodalLoad, Part, Support, Tie
 from fem.solve.analysis import analyse, build_dofmap
 from fem.solve.nonlinear import internal_force_and_tangent, solve_nonlinear
 
@@ -184,6 +184,66 @@ def _ccx_nlgeom(tmp_path, model: Model) -> np.ndarray:
         if len(f) == 4 and f[0].isdigit():
             U[int(f[0])] = [float(x) for x in f[1:]]
     return np.array([U[i + 1] for i in range(model.points.shape[0])])
+
+
+def tied_cantilever(P: float, matching: bool) -> Model:
+    """The cantilever of :func:`cantilever` in two parts joined by a tie at x = L/2: the
+    right half's nodes on the cut (the slaves) follow the left half's face (the master).
+    ``matching``: the right half is the same mesh with its own copies of the cut's nodes;
+    else it is meshed twice as finely (its face nodes fall inside the left's facets)."""
+    left, lc = to_tet10(*box_tet4((5, 2, 2), (L / 2, 10.0, 10.0)))
+    n_right = (5, 2, 2) if matching else (10, 4, 4)
+    right, rc = to_tet10(*box_tet4(n_right, (L / 2, 10.0, 10.0)))
+    right = right + np.array([L / 2, 0.0, 0.0])
+    pts = np.vstack([left, right])
+    rc = rc + left.shape[0]
+    fl = boundary_facets(lc)
+    master = fl[np.all(np.isclose(pts[fl, 0], L / 2), axis=1)]
+    slave = np.flatnonzero(np.isclose(pts[:, 0], L / 2))
+    slave = slave[slave >= left.shape[0]]
+    root = np.flatnonzero(pts[:, 0] < 1e-9)
+    tip = np.flatnonzero(pts[:, 0] > L - 1e-9)
+    return Model(
+        pts,
+        (Part("left", "tet10", lc, MAT), Part("right", "tet10", rc, MAT)),
+        supports=(Support("root", root, (0, 1, 2), (0.0, 0.0, 0.0)),),
+        ties=(Tie("cut", slave, master, 1e-6),),
+        loads=(NodalLoad("P", tip, np.array([0, 0, -P, 0, 0, 0])),),
+    )
+
+
+def test_a_tied_cut_bends_like_the_uncut_cantilever():
+    """Ties in the nonlinear step: projected once in the reference configuration and
+    kept linear, u_s = Σ N_a u_a, which at any deformation keeps the slave on the point
+    of the master surface it started on.  A cut with matching meshes, tied, is the uncut
+    mesh: the same nonlinear solution, under a load that bends it 3.4 % less than the
+    linear step, at every node (to 1e-9; measured 8e-16)."""
+    whole, tied = cantilever(1e4), tied_cantilever(1e4, matching=True)
+    a = solve_nonlinear(whole, increments=5)
+    b = solve_nonlinear(tied, increments=5)
+    lin = analyse(whole, "superlu").displacement
+    tip = whole.points[:, 0] > L - 1e-9
+    assert abs(a.displacement[tip, 2].mean() / lin[tip, 2].mean() - 1) > 0.02  # nonlinear
+    # each node of the tied model against the uncut mesh's node at the same place
+    key = {tuple(np.round(x, 9)): i for i, x in enumerate(whole.points)}
+    same = np.array([key[tuple(np.round(x, 9))] for x in tied.points])
+    assert (
+        np.abs(b.displacement - a.displacement[same]).max() <= 1e-9 * np.abs(a.displacement).max()
+    )
+
+
+@pytest.mark.skipif(
+    CCX is None, reason="CalculiX (ccx) is not on PATH: apt-get install calculix-ccx"
+)
+def test_a_non_matching_tie_against_calculix_nlgeom(tmp_path):
+    """The cut's right half meshed twice as finely, tied to the left: against ccx NLGEOM
+    on the same mesh, the tie exported as the same *EQUATION rows (which ccx keeps
+    linear in the displacements, as we do), to 1e-5 of the largest displacement like
+    the other NLGEOM comparisons (measured 3.0e-7)."""
+    model = tied_cantilever(1e4, matching=False)
+    nl = solve_nonlinear(model, increments=5, tol=1e-10)
+    got = _ccx_nlgeom(tmp_path, model)
+    assert np.abs(got - nl.displacement).max() <= 1e-5 * np.abs(nl.displacement).max()
 
 
 def pendulum(F: float, k: float, arm: float = 50.0, follows: bool = False) -> Model:

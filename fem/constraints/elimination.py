@@ -420,7 +420,12 @@ class ConnectorEquations:
     kind: str = "connector"  # or "support": a support on DOFs a coupling or tie holds
 
 
-def eliminate(model: Model, dm: DofMap, gaps: dict[str, np.ndarray] | None = None) -> Elimination:
+def eliminate(
+    model: Model,
+    dm: DofMap,
+    gaps: dict[str, np.ndarray] | None = None,
+    tie_points: np.ndarray | None = None,
+) -> Elimination:
     """Build ``u = T ū + g`` from the model's supports, couplings, ties and connectors.
 
     Order: supports, couplings and ties claim their slave DOFs (stage 0, resolved by
@@ -433,6 +438,9 @@ def eliminate(model: Model, dm: DofMap, gaps: dict[str, np.ndarray] | None = Non
             components (a Newton iteration of the nonlinear step, linearised at the present
             configuration): the locked equations become ``D u_ends = −gap`` so that the
             increment closes the gap the last update left.  None: ``D u_ends = 0``.
+        tie_points: ``(n_nodes, 3)`` where the ties' slave nodes are projected onto their
+            masters (default: the model's points).  The nonlinear step passes the
+            reference configuration: a tie joins material points.
     """
     from fem.constraints.ties import tie_rows
 
@@ -448,7 +456,7 @@ def eliminate(model: Model, dm: DofMap, gaps: dict[str, np.ndarray] | None = Non
         held.append(distributing_rows(dc.name, dm, X, dc.reference, dc.nodes, dc.weights))
     held_kinds = ["coupling"] * len(held)
     for t in model.ties:
-        held.append(tie_rows(t, dm, X))
+        held.append(tie_rows(t, dm, X if tie_points is None else tie_points))
         held_kinds.append("tie")
     claimed = np.concatenate([r.slave for r in held]) if held else np.zeros(0, np.int64)
     sup, on_held = _split_held(sup, claimed)

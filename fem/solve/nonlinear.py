@@ -60,8 +60,11 @@ Scope: solids (TET4/TET10), beams and shells (corotational,
 :mod:`fem.elements.corotational`) with supports, point and surface loads (a shell
 pressure keeps its initial direction and area: a dead load, not a following one),
 gravity, kinematic and distributing couplings (on all translations; rotations too on
-6-DOF nodes) and connectors.  Ties are refused with a message rather than linearised
-silently.
+6-DOF nodes), connectors and ties.  A tie is projected in the reference configuration
+and stays linear, ``u_s = Σ N_a u_a``: every increment satisfies it, so the totals do,
+exactly at any deformation (the slave keeps to the material point of the master surface
+it was projected on; a shell-to-shell tie's slave turns by the weighted mean of its
+masters' spins).
 """
 
 from __future__ import annotations
@@ -120,13 +123,6 @@ class NonlinearSolution:
 
 
 def _check_scope(model: Model) -> None:
-    if getattr(model, "ties", ()):
-        raise InputError(
-            "nlgeom: ties are not in the nonlinear step yet; solids, beams and shells with "
-            "supports, loads, couplings and connectors are",
-            None,
-            "run the linear step, or join the parts by a shared mesh or couplings",
-        )
     for kc in model.kinematic_couplings:
         if not {0, 1, 2} <= set(kc.components):
             raise InputError(
@@ -477,7 +473,7 @@ def solve_nonlinear(
         fac, K, retained, last_r = None, None, None, None
         for _ in range(max_iterations):
             present, gaps = kin.present_model(st, t_new)
-            el = eliminate(present, dm, gaps)
+            el = eliminate(present, dm, gaps, tie_points=model.points)
             f_spr, K_spr = kin.springs(present, gaps)
             T = el.T
             f_int, _ = internal_force_and_tangent(model, dm, st.u, tangent=False)
@@ -552,7 +548,7 @@ def solve_nonlinear(
         dt, cutbacks = step / 2, cutbacks + 1
     # the constraints and the reactions at the converged state
     present, gaps = kin.present_model(state, 1.0)
-    el = eliminate(present, dm, gaps)
+    el = eliminate(present, dm, gaps, tie_points=model.points)
     f_int, _ = internal_force_and_tangent(model, dm, state.u)
     # the supports' reactions from the constraints' multipliers (through connectors and
     # couplings too), of the full residual r = f_int − f_ext at the converged state
