@@ -32,11 +32,19 @@ def nodal_load(dm: DofMap, load: NodalLoad) -> np.ndarray:
     return f
 
 
-def surface_load(dm: DofMap, X: np.ndarray, load: SurfaceLoad) -> np.ndarray:
+def surface_load(
+    dm: DofMap, X: np.ndarray, load: SurfaceLoad, present: np.ndarray | None = None
+) -> np.ndarray:
     """Area-consistent nodal loads of a uniform traction or a pressure on facets.
 
     Traction: t = total / A, f_a = t ∫ N_a dA.  Pressure (positive into the surface):
     f_a = p ∫ N_a n_in dA, with n_in from ``load.inward`` (pointing into the body).
+
+    Args:
+        X: ``(n_nodes, 3)`` the reference positions (they decide each facet's side).
+        present: ``(n_nodes, 3)`` positions to integrate a pressure on instead (a
+            following pressure of the nonlinear step: the deformed facets' area vectors,
+            on the side the reference chose).
     """
     fac = np.asarray(load.facets, dtype=np.int64)
     N, dA = surface.area_vectors(X[fac])
@@ -50,6 +58,8 @@ def surface_load(dm: DofMap, X: np.ndarray, load: SurfaceLoad) -> np.ndarray:
         f_nodes = np.einsum("eq,qa,i->eai", area, N, t)
     else:
         sign = np.sign(np.einsum("eqi,ei->e", dA, load.inward))[:, None, None]
+        if present is not None:
+            dA = surface.area_vectors(present[fac])[1]
         f_nodes = load.pressure * np.einsum("eqi,qa->eai", dA * sign, N)
     dofs = dm.offset[fac][:, :, None] + np.arange(3)
     return np.bincount(dofs.ravel(), weights=f_nodes.ravel(), minlength=dm.n_dofs)

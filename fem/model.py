@@ -166,7 +166,10 @@ class SurfaceLoad:
     ``pressure`` is positive into the surface (``*DSLOAD, P``): into a solid, and on shell
     facets against the node-order normal (the SPOS face) unless the case says otherwise;
     ``inward`` holds, per facet, the way a positive pressure pushes.  ``total`` ``(3,)``
-    N is spread as a uniform traction total / area.
+    N is spread as a uniform traction total / area.  ``follows`` (pressure only): in a
+    nonlinear step the pressure acts on the deformed facets, normal to them and on their
+    present area (Abaqus' default for ``*DSLOAD, P`` under NLGEOM); otherwise it keeps
+    its initial direction and area (a dead load).
     """
 
     name: str
@@ -174,6 +177,7 @@ class SurfaceLoad:
     total: np.ndarray | None = None
     pressure: float | None = None
     inward: np.ndarray | None = None  # (n, 3) unit normals a positive pressure pushes along
+    follows: bool = False
 
 
 @dataclass(frozen=True)

@@ -255,6 +255,11 @@ BAD = {
         "{name: tip load, type: force, nodes: tip}",
         ("a force load needs total", "LoadSpec in docs/case-file.md"),
     ),
+    "follows-on-a-traction": Bad(
+        ((LOAD, "{name: t, type: traction, facets: tip_face, total: [0, 0, 1], follows: true}"),),
+        "{name: t, type: traction",
+        ("follows applies to a pressure, or to a force or moment", "LoadSpec in docs"),
+    ),
     "zero-thickness": Bad(
         (_part("{name: skin, cells: tip_face, material: steel-s355, thickness: 0}"),),
         "name: skin",

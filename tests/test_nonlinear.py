@@ -22,7 +22,16 @@ import pytest
 from helpers import boundary_facets, box_tet4, grid, material, run_ccx, to_tet10
 
 from fem.export.deck import export_model
-from fem.model import Connector, KinematicCoupling, Model, NodalLoad, Part, Support, Tie
+from fem.model import (
+    Connector,
+    KinematicCoupling,
+    Model,
+    NodalLoad,
+    Part,
+    Support,
+    SurfaceLoad,
+    Tie,
+)
 from fem.solve.analysis import analyse, build_dofmap
 from fem.solve.nonlinear import internal_force_and_tangent, solve_nonlinear
 
@@ -244,6 +253,42 @@ def test_a_non_matching_tie_against_calculix_nlgeom(tmp_path):
     nl = solve_nonlinear(model, increments=5, tol=1e-10)
     got = _ccx_nlgeom(tmp_path, model)
     assert np.abs(got - nl.displacement).max() <= 1e-5 * np.abs(nl.displacement).max()
+
+
+def pressed_cantilever(p: float, follows: bool) -> Model:
+    """The cantilever of :func:`cantilever` with no tip load and a pressure ``p`` MPa
+    pushing down on its top face (z = 10), following the deformed face or dead."""
+    import dataclasses
+
+    m = cantilever(0.0)
+    fac = boundary_facets(m.parts[0].cells)
+    top = fac[np.all(np.isclose(m.points[fac, 2], 10.0), axis=1)]
+    inward = np.broadcast_to([0.0, 0.0, -1.0], (len(top), 3)).copy()
+    load = SurfaceLoad("p", top, pressure=p, inward=inward, follows=follows)
+    return dataclasses.replace(m, loads=(load,))
+
+
+def test_a_tiny_following_pressure_reproduces_the_linear_step():
+    model = pressed_cantilever(1e-5, follows=True)
+    lin = analyse(model, "superlu")
+    nl = solve_nonlinear(model, increments=1)
+    assert np.abs(nl.u - lin.u).max() <= 1e-6 * np.abs(lin.u).max()
+
+
+@pytest.mark.skipif(
+    CCX is None, reason="CalculiX (ccx) is not on PATH: apt-get install calculix-ccx"
+)
+def test_following_pressure_against_calculix_nlgeom(tmp_path):
+    """10 MPa on the top face (tip deflection 7 % of L) in ccx NLGEOM, whose face
+    pressure (*DLOAD Pn) acts on the deformed faces: our following pressure matches it to
+    1e-5 of the largest displacement (measured 2.0e-6), the dead one does not (measured
+    7.2e-3 apart), which is what makes the comparison a test of the following load."""
+    following = solve_nonlinear(pressed_cantilever(10.0, True), increments=5, tol=1e-10)
+    dead = solve_nonlinear(pressed_cantilever(10.0, False), increments=5, tol=1e-10)
+    got = _ccx_nlgeom(tmp_path, pressed_cantilever(10.0, True))
+    scale = np.abs(following.displacement).max()
+    assert np.abs(got - following.displacement).max() <= 1e-5 * scale
+    assert np.abs(got - dead.displacement).max() >= 1e-3 * scale
 
 
 def pendulum(F: float, k: float, arm: float = 50.0, follows: bool = False) -> Model:

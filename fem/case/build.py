@@ -415,5 +415,7 @@ def _loads(specs, names: Names, points: np.ndarray, parts: tuple[Part, ...], at=
         else:
             fac = names.facet_set(ld.facets, (*loc, "facets"))
             inward = _pressure_normals(ld, fac, names, points, solid_cells, loc)
-            loads.append(SurfaceLoad(name, fac, pressure=float(ld.value), inward=inward))
+            loads.append(
+                SurfaceLoad(name, fac, pressure=float(ld.value), inward=inward, follows=ld.follows)
+            )
     return tuple(loads), gravity

@@ -199,16 +199,22 @@ class LoadSpec(Strict):
     follows: bool = F(
         False,
         doc="nlgeom: a force or moment at a reference point that turns with the point's "
-        "rotation (a follower load, Abaqus *CLOAD, FOLLOWER); default: fixed in direction",
+        "rotation (a follower load, Abaqus *CLOAD, FOLLOWER), or a pressure that acts on "
+        "the deformed facets, normal to them and on their present area (Abaqus' NLGEOM "
+        "pressure); default: fixed in direction (and, for a pressure, in area)",
     )
 
     @model_validator(mode="after")
     def _fields(self):
         t = self.type
-        if self.follows and (t not in ("force", "moment") or self.reference is None):
+        if (
+            self.follows
+            and t != "pressure"
+            and (t not in ("force", "moment") or self.reference is None)
+        ):
             raise ValueError(
-                "follows applies to a force or moment at a reference point (whose rotation "
-                "it follows)"
+                "follows applies to a pressure, or to a force or moment at a reference "
+                "point (whose rotation it follows)"
             )
         need = {
             "force": ("total",),

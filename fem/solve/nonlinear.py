@@ -57,8 +57,10 @@ while each iteration cuts the residual at least tenfold (a nearly linear model, 
 robot under its working load: one factorisation for the step), else refreshed.
 
 Scope: solids (TET4/TET10), beams and shells (corotational,
-:mod:`fem.elements.corotational`) with supports, point and surface loads (a shell
-pressure keeps its initial direction and area: a dead load, not a following one),
+:mod:`fem.elements.corotational`) with supports, point and surface loads (a pressure
+keeps its initial direction and area, a dead load, unless it ``follows`` the deformed
+facets: then it acts normal to them on their present area, its load stiffness left out
+of the tangent like the follower forces'),
 gravity, kinematic and distributing couplings (on all translations; rotations too on
 6-DOF nodes), connectors and ties.  A tie is projected in the reference configuration
 and stays linear, ``u_s = Σ N_a u_a``: every increment satisfies it, so the totals do,
@@ -80,7 +82,8 @@ from fem.constraints.elimination import Elimination, eliminate
 from fem.dofs import DofMap
 from fem.elements import geometric, solid
 from fem.errors import InputError, SolverError
-from fem.model import Model
+from fem.loads import surface_load
+from fem.model import Model, NodalLoad, SurfaceLoad
 from fem.solve import solvers
 from fem.solve.analysis import build_dofmap, gravity_vector, load_vector
 
@@ -180,7 +183,9 @@ class _Kinematics:
         self.tr_node, self.tr_comp = node[self.tr_dofs], comp[self.tr_dofs]
         self.six = np.nonzero(dm.ndof == 6)[0]
         self.rot_dofs = dm.offset[self.six][:, None] + 3 + np.arange(3)  # (n6, 3)
-        self.followers = [ld for ld in model.loads if getattr(ld, "follows", False)]
+        follow = [ld for ld in model.loads if getattr(ld, "follows", False)]
+        self.followers = [ld for ld in follow if isinstance(ld, NodalLoad)]
+        self.pressures = [ld for ld in follow if isinstance(ld, SurfaceLoad)]
         for ld in self.followers:
             if np.any(dm.ndof[np.asarray(ld.nodes, np.int64)] != 6):
                 raise InputError(
@@ -192,8 +197,13 @@ class _Kinematics:
 
     def follower_loads(self, st: _State) -> np.ndarray:
         """``(n_dofs,)`` the follower loads turned by their nodes' present rotation,
-        ``f = Λ f₀`` for the force and the moment."""
+        ``f = Λ f₀`` for the force and the moment, and the following pressures on the
+        present facets."""
         f = np.zeros(self.dm.n_dofs)
+        if self.pressures:
+            x = self.positions(st)
+            for ld in self.pressures:
+                f += surface_load(self.dm, self.model.points, ld, present=x)
         for ld in self.followers:
             share = np.asarray(ld.total, float) / len(ld.nodes)
             for n in np.asarray(ld.nodes, np.int64):  # loads on reference points: few
