@@ -136,11 +136,10 @@ def _beam_stiffness(part: Part, X: np.ndarray) -> np.ndarray:
     return beam.beam_stiffness(X, E=m.E, G=m.G, **s.stiffness_props(), orientation=part.orientation)
 
 
-def beam_parts_stiffness(parts: list[Part], points: np.ndarray) -> np.ndarray:
-    """Stiffness ``(Σ n_cells, 12, 12)`` of several beam parts in one vectorised call
-    (cells in part order): many small parts (a robot's links) would otherwise cost one
-    call each, and a few thousand DOFs are solved in milliseconds."""
-    X = points[np.concatenate([p.cells for p in parts])]
+def beam_parts_properties(parts: list[Part]) -> dict[str, np.ndarray]:
+    """Per-cell element properties ``(Σ n_cells,)`` (E, G, A, Iy, Iz, J, Avy, Avz; ``inf``
+    for a rigid shear area) and ``orientation`` ``(Σ n_cells, 3)`` of several beam parts,
+    cells in part order: the keywords of :func:`fem.elements.beam.beam_stiffness`."""
     counts = [p.cells.shape[0] for p in parts]
 
     def per_cell(values):
@@ -151,13 +150,20 @@ def beam_parts_stiffness(parts: list[Part], points: np.ndarray) -> np.ndarray:
         for k in ("A", "Iy", "Iz", "J", "Avy", "Avz")
     }
     orient = np.repeat(np.array([np.asarray(p.orientation, float) for p in parts]), counts, axis=0)
-    return beam.beam_stiffness(
-        X,
-        E=per_cell([p.material.E for p in parts]),
-        G=per_cell([p.material.G for p in parts]),
+    return {
+        "E": per_cell([p.material.E for p in parts]),
+        "G": per_cell([p.material.G for p in parts]),
         **props,
-        orientation=orient,
-    )
+        "orientation": orient,
+    }
+
+
+def beam_parts_stiffness(parts: list[Part], points: np.ndarray) -> np.ndarray:
+    """Stiffness ``(Σ n_cells, 12, 12)`` of several beam parts in one vectorised call
+    (cells in part order): many small parts (a robot's links) would otherwise cost one
+    call each, and a few thousand DOFs are solved in milliseconds."""
+    X = points[np.concatenate([p.cells for p in parts])]
+    return beam.beam_stiffness(X, **beam_parts_properties(parts))
 
 
 def beam_parts_body_load(

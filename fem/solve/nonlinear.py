@@ -367,12 +367,15 @@ def internal_force_and_tangent(
     force alone (None for the tangent: an iteration that keeps its factorisation)."""
     f = np.zeros(dm.n_dofs)
     K = sp.csr_matrix((dm.n_dofs, dm.n_dofs))
-    for part in model.parts:
-        if part.kind in ("beam2", "tri3"):
-            fb, kb = _corotational_force(part, model.points, dm, u, tangent)
+    for kind in ("beam2", "tri3"):
+        parts = [p for p in model.parts if p.kind == kind]
+        if parts:  # all beams (shells) in one vectorised call: robots have many small links
+            fb, kb = _corotational_force(parts, model.points, dm, u, tangent)
             f += fb
             if tangent:
                 K = K + kb
+    for part in model.parts:
+        if part.kind in ("beam2", "tri3"):
             continue
         lam, mu = solid.lame(part.material.E, part.material.nu)
         for s in range(0, part.cells.shape[0], CHUNK_CELLS):
@@ -404,20 +407,24 @@ def internal_force_and_tangent(
     return f, (sp.csr_matrix(K) if tangent else None)
 
 
-def _corotational_force(part, points: np.ndarray, dm: DofMap, u: np.ndarray, tangent: bool):
-    """The corotational beams' or shells' internal force ``(n_dofs,)`` and tangent (or
-    None)."""
+def _corotational_force(parts, points: np.ndarray, dm: DofMap, u: np.ndarray, tangent: bool):
+    """The internal force ``(n_dofs,)`` and tangent (or None) of beam parts or of shell
+    parts (one kind), as one set of corotational elements."""
+    from fem import elements
     from fem.elements.corotational import CorotationalBeams, CorotationalShells
 
-    cells = part.cells
-    m = part.material
-    if part.kind == "beam2":
-        sec = part.section
-        el = CorotationalBeams(
-            points[cells], E=m.E, G=m.G, **sec.stiffness_props(), orientation=part.orientation
-        )
+    cells = np.concatenate([p.cells for p in parts])
+    if parts[0].kind == "beam2":
+        el = CorotationalBeams(points[cells], **elements.beam_parts_properties(parts))
     else:
-        el = CorotationalShells(points[cells], part.thickness, m.E, m.nu)
+        counts = [p.cells.shape[0] for p in parts]
+        per_cell = lambda v: np.repeat(np.asarray(v, float), counts)  # noqa: E731
+        el = CorotationalShells(
+            points[cells],
+            per_cell([p.thickness for p in parts]),
+            per_cell([p.material.E for p in parts]),
+            per_cell([p.material.nu for p in parts]),
+        )
     nn = cells.shape[1]
     dofs = dm.element_dofs(cells, 6)
     ue = u[dofs].reshape(cells.shape[0], nn, 6)
@@ -559,7 +566,7 @@ def solve_nonlinear(
     # the constraints and the reactions at the converged state
     present, gaps = kin.present_model(state, 1.0)
     el = eliminate(present, dm, gaps, tie_points=model.points)
-    f_int, _ = internal_force_and_tangent(model, dm, state.u)
+    f_int, _ = internal_force_and_tangent(model, dm, state.u, tangent=False)
     # the supports' reactions from the constraints' multipliers (through connectors and
     # couplings too), of the full residual r = f_int − f_ext at the converged state
     f_ext = f_ext + kin.follower_loads(state)
