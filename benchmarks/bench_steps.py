@@ -16,7 +16,7 @@ Two measurements, each against the linear static step it is meant to be compared
    (``factorize`` + ``solve``, or ``factorize`` + ``eigensolve``) and the wall time.
 2. **The nonlinear step of the ATHENA load case.**  In process, on each robot's
    beam-fidelity model at the load-case pose (the model the main job's nonlinear
-   number comes from; on the solid models the iteration does not converge yet): the
+   number comes from; the solid models' step is timed by hand, README): the
    linear :func:`fem.solve.analysis.analyse` against
    :func:`fem.solve.nonlinear.solve_nonlinear` (one increment), as wall time and as the
    factorisations and iterations the nonlinear one needed.

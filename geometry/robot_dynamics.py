@@ -94,7 +94,7 @@ def extras_with_dynamics(case, label: str, inner=None):
         d = dynamics(case)
         more, md = {**more, **d}, md + dynamics_markdown(d["dynamics"], label)
         # the nonlinear step on the same beam model (linear and nonlinear side by side):
-        # on the solid model it does not converge yet (issue 13)
+        # the solid model's takes 1–3 more minutes (its model.yaml with step.nlgeom)
         beams = beam_model_at_pose(case)
         n = nonlinear_tip(beams, analyse(beams, "auto", recover_stresses=False), "tip")
         n["nonlinear"]["model"] = d["dynamics"]["model"]

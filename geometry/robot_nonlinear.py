@@ -12,8 +12,10 @@ working load.  One load increment: at a working load the tangent of the undeform
 robot serves every iteration (one factorisation; see the solver's module).
 
 A model the nonlinear step cannot take (ties, a coupling on some translations only) gets
-the reason instead of a number.  On the solid models the iteration does not
-converge yet (README, "Geometrically nonlinear static step"; issue 13, open).
+the reason instead of a number.  The solid models converge too, from the run's own
+``model.yaml`` with ``step.nlgeom`` (README, "The solid robots take the nonlinear
+step"), within 0.07 points of this number, at 1–3 minutes more: ATHENA-2's would take
+its run past the main job's five minutes.
 """
 
 from __future__ import annotations

@@ -154,6 +154,25 @@ def solid_run(request, tmp_path_factory):
 
 
 @pytest.mark.slow
+def test_the_solid_model_takes_the_nonlinear_step(solid_run):
+    """The run's own plain case (model.yaml) under ``step: {nlgeom: true}``, one
+    increment: the solid robot converges (it did not before the stale-tangent rule of
+    fem.solve.nonlinear), balances the load about its deformed shape, and its nonlinear −
+    linear difference is within 0.5 points of the beam model's that the main job reports
+    (two idealisations of one robot: their stiffness agrees within 15 %, their
+    geometric nonlinearity comes from the same turning links; measured 2026-12-22:
+    ATHENA-1 −0.057 % against −0.010 %, ATHENA-2 +6.96 % against +6.89 %)."""
+    _, out, _ = solid_run
+    beam_nl = json.loads((out / "results.json").read_text())["nonlinear"]["difference_percent"]
+    nl_out = out.parent / "nlgeom"
+    args = [str(out / "model.yaml"), "--set", "step.nlgeom=true", "--set", "step.increments=1"]
+    assert main([*args, "--no-images", "--quiet", "--out", str(nl_out)]) == 0
+    res = json.loads((nl_out / "results.json").read_text())
+    assert res["nlgeom"]["final_residual"] < 1e-8 and res["equilibrium_error"] < 1e-6
+    assert res["nonlinear_difference_percent"] == pytest.approx(beam_nl, abs=0.5)
+
+
+@pytest.mark.slow
 def test_solid_run_has_complete_results(solid_run):
     arch, out, res = solid_run
     assert res["fidelity"] == "solid"

@@ -128,6 +128,36 @@ def test_large_deflection_against_the_elastica():
     assert all(h["iterations"] <= 8 for h in nl.history)  # Newton converges quadratically
 
 
+@pytest.mark.parametrize(
+    "alpha",
+    [0.5, pytest.param(2.0, marks=pytest.mark.slow), pytest.param(10.0, marks=pytest.mark.slow)],
+)
+def test_slender_tet10_cantilever_against_the_elastica(alpha):
+    """The issue's range PL²/EI = 0.5 to 10 on TET10 solids: a 1000 × 10 × 10 mm bar
+    (100 × 2 × 2 boxes of six tetrahedra, 15,075 DOFs; L/h = 100, so the root strain at
+    α = 10 is 2.75 %, inside St. Venant–Kirchhoff's range), 2α increments.  Compared as
+    for the short cantilever, through nonlinear/linear (the solid's linear deflection is
+    0.17 % below the beam's: shear, the clamped root): measured 6.5e-5, 5.1e-4, 1.1e-3
+    from the elastica's ratio, held to 2e-3; the tip's shortening 2.7e-3, 1.9e-3, 8e-4
+    from the elastica's, held to 5e-3 (the elastica is inextensible and unsheared)."""
+    length, h = 1000.0, 10.0
+    pts, cells = to_tet10(*box_tet4((100, 2, 2), (length, h, h)))
+    root, tip = np.flatnonzero(pts[:, 0] < 1e-9), np.flatnonzero(pts[:, 0] > length - 1e-9)
+    P = alpha * MAT.E * h**4 / 12 / length**2
+    model = Model(
+        pts,
+        (Part("bar", "tet10", cells, MAT),),
+        supports=(Support("root", root, (0, 1, 2), (0.0,) * 3),),
+        loads=(NodalLoad("P", tip, np.array([0, 0, -P, 0, 0, 0])),),
+    )
+    nl = solve_nonlinear(model, increments=max(2, int(2 * alpha)))
+    lin = analyse(model, "superlu").displacement
+    ex, ez = elastica_tip(alpha)
+    ratio = nl.displacement[tip, 2].mean() / lin[tip, 2].mean()
+    assert ratio == pytest.approx(-ez / (alpha / 3), rel=2e-3)
+    assert nl.displacement[tip, 0].mean() / length == pytest.approx(ex, rel=5e-3)
+
+
 @pytest.mark.skipif(
     CCX is None, reason="CalculiX (ccx) is not on PATH: apt-get install calculix-ccx"
 )

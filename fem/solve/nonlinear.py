@@ -53,8 +53,12 @@ prescribed values alone has no load to measure by), ``‖Δu‖ ≤ tol ‖u‖`
 connector gap ``≤ tol`` of the largest displacement.  Each iteration solves
 ``Tᵀ K T dz = Tᵀ (r − K g)`` and moves by ``T dz + g``: ``g`` carries the supports'
 remaining prescribed increments and the connectors' gaps.  The factorisation is kept
-while each iteration cuts the residual at least tenfold (a nearly linear model, e.g. a
-robot under its working load: one factorisation for the step), else refreshed.
+while each iteration cuts the residual at least tenfold (a nearly linear model: the
+solid ATHENA-1 needs two for its working load), else refreshed, and a tangent formed at
+a residual above :data:`STALE_TANGENT_RESIDUAL` times the load serves one step only: its
+initial-stress part carries stresses far out of equilibrium (a soft mode's linear step
+stretches the bodies it turns), and reused it sent the solid ATHENA-2's soft mode
+astray.
 
 Scope: solids (TET4/TET10), beams and shells (corotational,
 :mod:`fem.elements.corotational`) with supports, point and surface loads (a pressure
@@ -90,6 +94,11 @@ from fem.solve.analysis import build_dofmap, gravity_vector, load_vector
 CHUNK_CELLS = 40_000
 # the tangent is factorised again when an iteration cuts the residual less than this
 REFACTOR_RATE = 0.1
+# ... and when the factor in hand was formed at a state whose residual exceeded this many
+# times the load: its initial-stress part holds stresses far out of equilibrium (a soft
+# mode's linear step stretches the stiff bodies it turns), and a second step on it sends
+# the soft mode astray (the solid ATHENA-2: residuals 531, 1.2, then 714)
+STALE_TANGENT_RESIDUAL = 10.0
 
 
 @dataclass(frozen=True)
@@ -487,7 +496,7 @@ def solve_nonlinear(
         t_new = t + step
         st, ok = state.copy(), False
         its = {"t": t_new, "residuals": [], "increments": [], "gaps": [], "factorisations": 0}
-        fac, K, retained, last_r = None, None, None, None
+        fac, K, retained, last_r, tangent_r = None, None, None, None, 0.0
         for _ in range(max_iterations):
             present, gaps = kin.present_model(st, t_new)
             el = eliminate(present, dm, gaps, tie_points=model.points)
@@ -501,7 +510,8 @@ def solve_nonlinear(
             rel_r = float(np.linalg.norm(rr) / fn)
             # (a step driven by prescribed values alone starts from a zero residual)
             slow = bool(last_r) and rel_r > REFACTOR_RATE * last_r
-            fac_new = fac is None or slow or not np.array_equal(retained, el.retained)
+            stale = tangent_r > STALE_TANGENT_RESIDUAL
+            fac_new = fac is None or slow or stale or not np.array_equal(retained, el.retained)
             if fac_new:
                 _, K = internal_force_and_tangent(model, dm, st.u)
                 for extra in (K_spr, kin.offset_stiffness(st, r)):
@@ -516,7 +526,7 @@ def solve_nonlinear(
                 except SolverError:  # an indefinite tangent (past a limit point): cut back
                     its["residuals"].append(float("inf"))
                     break
-                retained = el.retained
+                retained, tangent_r = el.retained, rel_r
                 its["factorisations"] += 1
             last_r = rel_r
             # du = T dz + g: the particular part g (the supports' remaining prescribed
