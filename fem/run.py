@@ -106,17 +106,19 @@ def summary_table(res: dict) -> str:
             )
         )
     nl = res.get("nonlinear")
+    # the record says which model it came from: a beam-fidelity one, or the run's own
+    which = "beam model" if "beam-fidelity" in (nl or {}).get("model", "") else "this model"
     if nl and "difference_percent" in nl:
         rows.append(
             (
-                "nonlinear step (beam model)",
+                f"nonlinear step ({which})",
                 f"tip {np.linalg.norm(nl['tip_displacement_mm']):.6g} mm, "
                 f"{nl['difference_percent']:+.3g} % from the linear step "
                 f"({nl['difference_vector_percent']:.3g} % as a vector)",
             )
         )
     elif nl:
-        rows.append(("nonlinear step (beam model)", f"not run: {nl['skipped']}"))
+        rows.append((f"nonlinear step ({which})", f"not run: {nl['skipped']}"))
     if "compliance_budget" in res:
         b = res["compliance_budget"]
         top = sorted([*b["parts"].items(), *b["joints"].items()], key=lambda kv: -kv[1]["share"])[
@@ -383,7 +385,9 @@ def run_case(
         extra_md = gen.report if gen is not None else ""
         captions = [(p.path.name, p.caption) for p in pictures]
         if gen is not None and gen.extras is not None:
-            with timer.stage("more analysis", "the plugin's (stiffness map, frequencies)"):
+            with timer.stage(
+                "more analysis", "the plugin's (stiffness map, frequencies, nonlinear step)"
+            ):
                 pics, more, md = gen.extras(tmp, images and case.output.images, model, sol)
             captions += pics
             res = res.with_extra(more)

@@ -83,8 +83,9 @@ def dynamics_markdown(d: dict[str, Any], label: str) -> str:
 
 def extras_with_dynamics(case, label: str, inner=None):
     """``extras(folder, images, model, solution)`` that runs ``inner`` (the stiffness map,
-    or None), then :func:`dynamics` and the nonlinear step on the same beam model
-    (:mod:`geometry.robot_nonlinear`); returns (pictures, results entries, Markdown)."""
+    or None), then :func:`dynamics` and the nonlinear step on the same beam model, or on
+    the run's own ``model`` (``structure.nonlinear: own``; :mod:`geometry.robot_nonlinear`);
+    returns (pictures, results entries, Markdown)."""
 
     def extras(folder: Path, images: bool, model=None, solution=None):
         from fem.solve.analysis import analyse
@@ -93,11 +94,17 @@ def extras_with_dynamics(case, label: str, inner=None):
         pics, more, md = inner(folder, images) if inner is not None else ([], {}, "")
         d = dynamics(case)
         more, md = {**more, **d}, md + dynamics_markdown(d["dynamics"], label)
-        # the nonlinear step on the same beam model (linear and nonlinear side by side):
-        # the solid model's takes 1–3 more minutes (its model.yaml with step.nlgeom)
-        beams = beam_model_at_pose(case)
-        n = nonlinear_tip(beams, analyse(beams, "auto", recover_stresses=False), "tip")
-        n["nonlinear"]["model"] = d["dynamics"]["model"]
+        # the nonlinear step, linear and nonlinear side by side: on the same beam model, or
+        # (structure.nonlinear: own) on the run's own model, 1-5 minutes more if solid
+        if case.structure.nonlinear == "own" and model is not None:
+            n = nonlinear_tip(model, solution, "tip")
+            n["nonlinear"]["model"] = (
+                f"the run's own {case.structure.fidelity} model ({solution.u.size:,} DOFs)"
+            )
+        else:
+            beams = beam_model_at_pose(case)
+            n = nonlinear_tip(beams, analyse(beams, "auto", recover_stresses=False), "tip")
+            n["nonlinear"]["model"] = d["dynamics"]["model"]
         more, md = {**more, **n}, md + nonlinear_markdown(n["nonlinear"], label)
         return pics, more, md
 

@@ -73,8 +73,8 @@ def nonlinear_markdown(d: dict[str, Any], label: str) -> str:
     return (
         f"\n## Nonlinear static step ({label})\n\n"
         f"From {d.get('model', 'the model')}, under the same load, linear and geometrically "
-        "nonlinear (NLGEOM: corotational beams, the couplings' offsets and the connectors' "
-        f"frames turning; {d['iterations']} Newton iterations on {d['factorisations']} "
+        "nonlinear (NLGEOM: finite rotations of the elements, the couplings' offsets and the "
+        f"connectors' frames turning; {d['iterations']} Newton iterations on {d['factorisations']} "
         f"factorisation(s), residual {d['final_residual']:.1e}). Tip displacement "
         f"**{np.linalg.norm(a):.6g} mm** against the linear step's {np.linalg.norm(b):.6g} "
         f"mm: **{d['difference_percent']:+.3g} %** in magnitude, "

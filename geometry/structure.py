@@ -89,7 +89,8 @@ def model_fingerprint(case: AthenaCase) -> str:
     """sha256 of everything the structural model depends on (not the case's name or path).
 
     Kinematic parameters, pose and the structure section, with the solid section's
-    ``convergence_study`` (a pointer to results, not an input) left out.
+    ``convergence_study`` (a pointer to results, not an input), the solver and the choice
+    of the nonlinear step's model (how it is analysed, not what) left out.
     """
 
     def plain(v: Any) -> Any:
@@ -104,6 +105,7 @@ def model_fingerprint(case: AthenaCase) -> str:
     structure = case.structure.model_dump(mode="json")
     structure["solid"].pop("convergence_study", None)
     structure.pop("solver", None)  # how it is solved, not what
+    structure.pop("nonlinear", None)  # which model the report's nonlinear step runs on
     doc = {
         "architecture": case.architecture,
         "params": dataclasses.asdict(case.params),

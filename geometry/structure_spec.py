@@ -450,6 +450,13 @@ class StructureSpec(_Strict):
         "paper's kind of model; a few minutes) or beam (Timoshenko beams with the same lugs; "
         "well under a second, for sweeps and stiffness maps); docs/athena-model.md",
     )
+    nonlinear: Literal["beam", "own"] = Field(
+        "beam",
+        description="which model gives the report's nonlinear tip displacement (issue 13): "
+        "beam (the beam-fidelity model at the pose, about a second) or own (the run's own "
+        "model, one increment; for the solid models about 1.5 minutes more for ATHENA-1 "
+        "and 3-5 for ATHENA-2)",
+    )
     bodies: dict[Role, BodySpec] = Field(
         description="section and material by body role (roles not named keep their defaults)",
         default_factory=lambda: {k: BodySpec(**v) for k, v in DEFAULT_BODIES.items()},

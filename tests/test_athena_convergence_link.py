@@ -47,6 +47,9 @@ def test_fingerprint_ignores_names_and_pointers_but_not_the_model(tmp_path):
     c = _case(tmp_path, None, size_factor=1.41)
     assert model_fingerprint(a) == model_fingerprint(b) != model_fingerprint(c)
     assert model_fingerprint(dataclasses.replace(a, name="other")) == model_fingerprint(a)
+    # nor the choice of the model the report's nonlinear step runs on
+    own = a.structure.model_copy(update={"nonlinear": "own"})
+    assert model_fingerprint(dataclasses.replace(a, structure=own)) == model_fingerprint(a)
 
 
 def test_the_matching_level_gives_the_discretisation_error(tmp_path):

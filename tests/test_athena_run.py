@@ -45,6 +45,26 @@ def test_robot_run_writes_the_contract_and_the_reference(robot_run):
     assert "linear static step" in report and "engineering assumptions" in report
 
 
+def test_the_nonlinear_step_on_the_runs_own_model(robot_run, tmp_path):
+    """``structure.nonlinear: own`` runs the nonlinear step on the run's own model instead
+    of the separate beam-fidelity one.  On a beam-fidelity run the two are the same model
+    at the same pose, so the numbers agree (to the nonlinear tolerance, 1e-8), and the
+    record says which model it was."""
+    arch, out, _ = robot_run
+    default = json.loads((out / "results.json").read_text())["nonlinear"]
+    run(
+        CASES / f"{arch}.yaml",
+        tmp_path,
+        [*BEAM, "structure.nonlinear=own"],
+        quiet=True,
+        images=False,
+    )
+    own = json.loads((tmp_path / "results.json").read_text())["nonlinear"]
+    assert own["model"].startswith("the run's own beam model")
+    assert own["tip_displacement_mm"] == pytest.approx(default["tip_displacement_mm"], rel=1e-7)
+    assert own["difference_percent"] == pytest.approx(default["difference_percent"], abs=1e-5)
+
+
 def test_robot_reactions_balance_tip_force_and_weight(robot_run):
     # independent of the solve: weight from the reported masses, the force from the case
     arch, _, res = robot_run
