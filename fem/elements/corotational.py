@@ -228,13 +228,13 @@ class CorotationalShells(_Corotational):
     """
 
     def __init__(self, X: np.ndarray, thickness, E, nu):
-        self.X = np.asarray(X, float)
-        self.R0, self.k = shell.shell_local_stiffness(self.X, thickness, E, nu)
-        self.dX = self.X - self.X[:, :1]  # edges from node 1
+        X = np.asarray(X, float)
+        self.R0, self.k = shell.shell_local_stiffness(X, thickness, E, nu)
+        self.dX = X - X[:, :1]  # edges from node 1
         self.N0 = np.cross(self.dX[:, 1], self.dX[:, 2])
-        self.l0 = np.linalg.norm(self.X - self.X[:, [1, 2, 0]], axis=2).mean(axis=1)
+        self.l0 = np.linalg.norm(X - X[:, [1, 2, 0]], axis=2).mean(axis=1)
 
-    PER_ELEMENT = ("X", "dX", "R0", "N0", "k", "l0")
+    PER_ELEMENT = ("dX", "R0", "N0", "k", "l0")
 
     def _frame_change(self, du: np.ndarray) -> np.ndarray:
         """``R_r − R₀`` ``(m, n, 3, 3)`` for node motions ``du`` ``(m, n, 3, 3)`` relative
