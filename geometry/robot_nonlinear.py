@@ -11,8 +11,8 @@ says whether the linear step the table reports is adequate for the robot under i
 working load.  One load increment: at a working load the tangent of the undeformed
 robot serves every iteration (one factorisation; see the solver's module).
 
-A model the nonlinear step cannot take (ties, a coupling on some translations only) gets
-the reason instead of a number.  The solid models converge too, from the run's own
+A model the nonlinear step cannot take (a kinematic coupling on some translations only)
+gets the reason instead of a number.  The solid models converge too, from the run's own
 ``model.yaml`` with ``step.nlgeom`` (README, "The solid robots take the nonlinear
 step"), within 0.07 points of this number, at 1–3 minutes more: ATHENA-2's would take
 its run past the main job's five minutes.

@@ -61,10 +61,9 @@ def shell_geometric_stiffness(X: np.ndarray, N: np.ndarray) -> np.ndarray:
         N: ``(n_cells, 2, 2)`` membrane force in each element's local frame
             (:func:`fem.elements.shell.shell_membrane_force`), N/mm.
     """
-    R = shell.shell_frames(X)
-    xl = np.einsum("nij,naj->nai", R, X - X[:, :1])[:, :, :2]
+    _, xl, area = shell._local_geometry(np.asarray(X, float))  # the stiffness's own frames
     x, y = xl[..., 0], xl[..., 1]
-    two_a = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0])
+    two_a = 2.0 * area
     # ∇L_a = (y_b − y_c, x_c − x_b) / 2A over the cyclic (a, b, c)
     b, c = [1, 2, 0], [2, 0, 1]
     grad = np.stack([y[:, b] - y[:, c], x[:, c] - x[:, b]], axis=2) / two_a[:, None, None]
