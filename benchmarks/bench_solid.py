@@ -12,7 +12,9 @@ one back-end alone.  Per size it reports:
 
 * ``fem+<backend>``: our vectorised assembly (``fem.analysis.assemble``) and the
   factorisation + solve of the clamped-root system by ``fem.solvers`` (pardiso, mixed —
-  the float32 factor preconditioning CG in double —, amg; superlu at 100k only), with
+  the float32 factor preconditioning CG in double —, pmg, amg — the p-coarsening, then
+  smoothed aggregation —, sa — smoothed aggregation on K itself, the former amg —;
+  superlu at 100k only), with
   MKL's own report of the factor (nnz, peak KiB) and the CG iterations;
 * ``skfem``: scikit-fem's assembly of the same matrix (``MeshTet`` + ``ElementTetP2``
   vector basis + ``linear_elasticity``, basis set-up included), for the assembly ratio;
@@ -150,11 +152,11 @@ def child(mode: str, path: Path) -> dict:
 
             B = P = None
             dm = DofMap.build(np.full(points.shape[0], 3))
-            if mode == "amg":
+            if mode in ("amg", "sa"):
                 B = rigid_body_modes(dm, points)[free]
-            if mode == "pmg":
+            if mode in ("pmg", "amg"):  # amg: p-coarsening first; sa: SA on K itself
                 P = _coarse_space(dm, cells, free)
-            fac = solvers.factorize(K, mode, near_null=B, coarse=P)
+            fac = solvers.factorize(K, "amg" if mode == "sa" else mode, near_null=B, coarse=P)
             out["factorize_s"] = time.perf_counter() - t
             t = time.perf_counter()
             x = fac.solve(f)

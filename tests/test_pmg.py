@@ -158,6 +158,43 @@ def test_pmg_matches_the_direct_solution(which):
     assert sol.checks["residual"] < 1e-8
 
 
+def test_amg_coarsens_to_the_tet4_space_then_aggregates():
+    """``solver: amg`` on a TET10 model: the p-coarsening, then smoothed aggregation on the
+    TET4 operator (more than one level here: 2,700 coarse unknowns against pyamg's 500),
+    one V-cycle as the coarse solve.  Reference: PARDISO on the same reduced system, to
+    the 1e-8 of any non-direct path; the coarse rows of the rigid modes are exact (rigid
+    motions are linear: P reproduces them to round-off away from the support)."""
+    from fem.solve.analysis import reduced_rigid_modes
+
+    pts, cells = to_tet10(*box_tet4((40, 4, 4), (80.0, 4.0, 4.0), distort=0.2, seed=5))
+    root = np.nonzero(pts[:, 0] < 1e-9)[0]
+    tip = np.nonzero(pts[:, 0] > 80.0 - 1e-9)[0]
+    model = Model(
+        pts,
+        (Part("bar", "tet10", cells, MAT),),
+        supports=(Support("root", root, (0, 1, 2), (0.0, 0.0, 0.0)),),
+        loads=(NodalLoad("P", tip, np.array([0, 2.0, -100.0, 0, 0, 0])),),
+    )
+    dm = build_dofmap(model)
+    el = eliminate(model, dm)
+    P = pmg.prolongation(model.parts, dm, el)
+    B = reduced_rigid_modes(dm, el, model.points)
+    # every row but a mid-edge DOF next to the support (whose fixed end P drops: a rigid
+    # motion does not satisfy the support)
+    whole = np.isclose(np.asarray(P.sum(axis=1)).ravel(), 1.0)
+    assert whole.mean() > 0.95
+    assert np.abs((P @ pmg.coarse_rows(P, B) - B)[whole]).max() < 1e-12 * np.abs(B).max()
+    ref = analyse(model, solver="pardiso")
+    sol = analyse(model, solver="amg")
+    assert sol.solver["amg_hierarchy"].startswith("p-multigrid")
+    assert sol.solver["amg_levels"] >= 2
+    scale = np.abs(ref.displacement).max()
+    assert np.abs(sol.displacement - ref.displacement).max() < 1e-8 * scale
+    # a V-cycle for the exact coarse solve costs a few steps, not a different rate: pmg
+    # takes ~26 at every size (module docstring); 60 is the bound its own test uses
+    assert max(sol.solver["cg_iterations"]) < 60
+
+
 @pytest.mark.parametrize(
     "setting, why",
     [

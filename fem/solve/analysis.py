@@ -527,8 +527,9 @@ ITERATIVE = ("amg", "pmg")
 
 def _pmg_coarse_space(model: Model, dm: DofMap, el: Elimination, Kr, solver: str):
     """The p-multigrid prolongation when ``solver`` may use it (``auto`` on a large model,
-    or ``pmg``) and the model has TET10 parts; else None."""
-    if solver not in ("auto", "pmg") or not any(p.kind == "tet10" for p in model.parts):
+    ``pmg``, or ``amg``, which coarsens to it before aggregating) and the model has TET10
+    parts; else None."""
+    if solver not in ("auto", "pmg", "amg") or not any(p.kind == "tet10" for p in model.parts):
         return None
     if solver == "auto" and Kr.shape[0] < solvers.PMG_MIN_UNKNOWNS:
         return None

@@ -142,21 +142,52 @@ class TwoLevel:
     adjoints), so CG's guarantees hold.
     """
 
-    def __init__(self, K: sp.csr_matrix, P: sp.csr_matrix, sweeps: int = 1):
-        from fem.solve.mkl_pardiso import PardisoSPD
-
+    def __init__(
+        self,
+        K: sp.csr_matrix,
+        P: sp.csr_matrix,
+        sweeps: int = 1,
+        coarse_solver: str = "pardiso",
+        near_null: np.ndarray | None = None,
+    ):
+        """Args:
+        K: ``(n, n)`` the reduced SPD matrix; P: ``(n, n_coarse)`` :func:`prolongation`.
+        coarse_solver: ``pardiso`` factors ``Pᵀ K P`` (an exact coarse solve: ``pmg``);
+            ``amg`` applies one V-cycle of smoothed aggregation to it instead (the
+            ``amg`` back-end: no factorisation at all, so the memory of K alone).
+        near_null: ``(n, 6)`` rigid-body modes in the reduced unknowns, for ``amg``;
+            their coarse rows are the coarse space's own (rigid motions are linear).
+        """
         t = time.perf_counter()
         self.K, self.P, self.sweeps = K, P, sweeps
         self.K_reversed = reversed_order(K)
         self.PT = P.T.tocsr()
         Ac = (self.PT @ K @ P).tocsr()
-        upper = sp.triu(Ac, format="csr")
-        upper.sort_indices()
+        self.n_coarse = Ac.shape[0]
         self.setup_s = time.perf_counter() - t
         t = time.perf_counter()
-        self.coarse = PardisoSPD(upper).factorize()
+        if coarse_solver == "amg":
+            import pyamg
+
+            Bc = None if near_null is None else coarse_rows(P, near_null)
+            # the coarsest level by sparse LU: pyamg's default pseudo-inverse is a dense SVD
+            # (3.5 s for 1,572 unknowns on the 100k cantilever, more than the whole CG)
+            self.hierarchy = pyamg.smoothed_aggregation_solver(
+                Ac,
+                B=Bc,
+                symmetry="hermitian",
+                strength="symmetric",
+                max_coarse=500,
+                coarse_solver="splu",
+            )
+            self.coarse = _VCycle(self.hierarchy.aspreconditioner(cycle="V"))
+        else:
+            from fem.solve.mkl_pardiso import PardisoSPD
+
+            upper = sp.triu(Ac, format="csr")
+            upper.sort_indices()
+            self.coarse = PardisoSPD(upper).factorize()
         self.coarse_factor_s = time.perf_counter() - t
-        self.n_coarse = Ac.shape[0]
 
     def __call__(self, R: np.ndarray) -> np.ndarray:
         from pyamg.relaxation.relaxation import gauss_seidel
@@ -191,3 +222,34 @@ class TwoLevel:
 
     def free(self) -> None:
         self.coarse.free()
+
+
+class _VCycle:
+    """One smoothed-aggregation V-cycle as the coarse "solve" of :class:`TwoLevel`: symmetric
+    (pyamg's symmetric Gauss–Seidel before and after), so the whole cycle stays a valid CG
+    preconditioner; ``solve`` takes ``(m,)`` or ``(m, k)`` like the PARDISO factor."""
+
+    def __init__(self, M):
+        self.M = M
+
+    def solve(self, B: np.ndarray) -> np.ndarray:
+        if B.ndim == 1:
+            return self.M @ B
+        return np.column_stack([self.M @ B[:, j] for j in range(B.shape[1])])
+
+    def free(self) -> None:
+        self.M = None
+
+
+def coarse_rows(P: sp.csr_matrix, B: np.ndarray) -> np.ndarray:
+    """``(n_coarse, k)`` the rows of ``B`` ``(n, k)`` at the coarse unknowns: ``P``'s unit rows
+    (an interpolated DOF's row holds 0.5s), in the order of ``P``'s columns.  For fields the
+    coarse space holds exactly (rigid motions, linear fields) ``P @ coarse_rows(P, B) = B``."""
+    P = sp.csr_matrix(P)
+    nnz = np.diff(P.indptr)
+    unit = np.zeros(P.shape[0], bool)
+    single = nnz == 1
+    unit[single] = P.data[P.indptr[:-1][single]] == 1.0
+    out = np.zeros((P.shape[1], B.shape[1]))
+    out[P.indices[P.indptr[:-1][unit]]] = B[unit]
+    return out

@@ -13,8 +13,11 @@ Back-ends:
   0.2 of the direct path's peak memory and 0.6 / 0.3 / 0.16 of its set-up + solve time at
   100k / 300k / 1M unknowns; falls back to the direct path by itself when CG converges
   slowly;
-* ``amg`` — pyamg smoothed aggregation with the rigid-body modes as near-null
-  space, as a preconditioner for conjugate gradients (a third of the memory);
+* ``amg`` — algebraic multigrid as the preconditioner of conjugate gradients, with no
+  factorisation at all (the memory of K and its hierarchy): on a TET10 model the
+  p-coarsening of :mod:`fem.solve.pmg` first, then pyamg smoothed aggregation on the
+  TET4 operator with the rigid-body modes as near-null space; on other models smoothed
+  aggregation on K itself;
 * ``superlu`` — scipy's SuperLU, the fallback where MKL is unavailable (≈20× slower).
 
 ``auto`` picks p-multigrid for large TET10 models (given their coarse space), otherwise
@@ -278,7 +281,7 @@ def factorize(
         near_null: ``(n, 6)`` rigid-body modes for AMG (ignored by direct solvers).
         rtol: relative residual for the iterative path.
         coarse: ``(n, n_coarse)`` p-multigrid prolongation (:func:`fem.solve.pmg.prolongation`);
-            lets ``auto`` choose ``pmg``.
+            lets ``auto`` choose ``pmg``, and makes ``amg`` coarsen to it first.
     """
     K = sp.csr_matrix(K)
     m = choose(K, method, None if coarse is None else coarse.shape[1])
@@ -327,13 +330,25 @@ def factorize(
             )
         except RuntimeError as exc:  # "Factor is exactly singular": a mechanism, diagnosed
             raise SolverError(f"SuperLU factorisation failed: {exc}") from exc
+    elif m == "amg" and coarse is not None:
+        from fem.solve.pmg import TwoLevel
+
+        # TET10: the p-coarsening first, smoothed aggregation on the TET4 operator.  SA on
+        # the quadratic matrix itself aggregates mid-edge and corner DOFs alike and converges
+        # slowly (56 CG steps of 1.7 s at 1.06M unknowns, benchmarks/README.md)
+        f._impl = TwoLevel(K, coarse, coarse_solver="amg", near_null=near_null)
+        f.info.update(
+            amg_hierarchy="p-multigrid (TET10 → TET4), then smoothed aggregation",
+            coarse_unknowns=f._impl.n_coarse,
+            amg_levels=len(f._impl.hierarchy.levels),
+        )
     elif m == "amg":
         import pyamg
 
-        B = near_null if near_null is not None else None
         f._impl = pyamg.smoothed_aggregation_solver(
-            K, B=B, symmetry="hermitian", strength="symmetric", max_coarse=500
+            K, B=near_null, symmetry="hermitian", strength="symmetric", max_coarse=500
         )
+        f.info["amg_hierarchy"] = "smoothed aggregation"
     else:
         raise SolverError(f"unknown solver {m!r}: use auto, pardiso, mixed, pmg, amg or superlu")
     f.info["factorize_s"] = time.perf_counter() - t
@@ -341,6 +356,12 @@ def factorize(
 
 
 def _amg_solve(f: Factorization, b: np.ndarray, rtol: float, maxiter: int) -> np.ndarray:
+    if not hasattr(f._impl, "aspreconditioner"):  # the p-multigrid → SA hierarchy
+        x, iters, ok = pcg(f.K, b, f._impl, rtol, maxiter)
+        if not ok:
+            raise SolverError(f"AMG-CG did not converge in {iters} iterations")
+        f.info.setdefault("cg_iterations", []).append(iters)
+        return x
     M = f._impl.aspreconditioner(cycle="V")
     cols = b[:, None] if b.ndim == 1 else b
     out = np.empty_like(cols, dtype=float)
