@@ -202,16 +202,12 @@ def test_solid_run_has_complete_results(solid_run):
     written = json.loads((out / "results.json").read_text())
     assert set(written) <= set(RESULT_KEYS)
     conv = written["mesh_convergence"]  # the default mesh is a level of the committed study
-    assert conv["applies"] and conv["this_level"] == 1  # of 1.19, 1, 0.84
-    if "discretisation_error" in conv:  # a Richardson estimate (ATHENA-2)
-        assert 0 < conv["discretisation_error"] < 0.05
-    else:  # or the reason there is none (ATHENA-1's three levels are not asymptotic)
-        assert "asymptotic" in conv["richardson"]
-    assert conv["last_change"] < 0.02  # K between the two finest levels
+    assert conv["applies"] and conv["this_level"] == 1  # of 1.19, 1, 0.84, 0.71
+    # a Richardson estimate within issue 8's goal of 2 % (README: 0.93 % and 0.19 %)
+    assert 0 < conv["discretisation_error"] < 0.02
+    assert conv["last_change"] < 0.02 and conv["next_change"] < 0.02  # K to its neighbours
     assert (out / "model.yaml").exists() and (out / "model.inp").exists()
-    # the l1 links carry fillets at both bosses: 0.075 x their 20 mm section.  (An l3 link
-    # was meshed sharp in one of three ATHENA-1 runs: gmsh failed its blends once, and the
-    # record says so; that non-determinism is open, docs/athena-model.md.)
+    # the l1 links carry fillets at both bosses: 0.075 x their 20 mm section
     fillets = written["fillet_radius_by_part_mm"]
     for body in ("l1_1", "l1_2"):
         assert list(fillets[body].values()) == pytest.approx([1.5, 1.5], abs=1e-12), body
