@@ -237,7 +237,8 @@ def test_pmg_names_a_mechanism_as_the_direct_solver_does(what, monkeypatch):
     as the direct path finds it, with the same message — the free hinge by the
     structural check, the floating bar by the coarse factorisation's zero pivot, the
     soft mount by the probe, which on this path runs in the coarse space (rigid motions
-    live there) with no CG solve."""
+    live there) with no CG solve.  AMG-CG, on the same coarse space, gives the same
+    message."""
     from fem.errors import MechanismError
 
     base = constrained_bar()
@@ -295,6 +296,10 @@ def test_pmg_names_a_mechanism_as_the_direct_solver_does(what, monkeypatch):
         # the coarse-space probe estimates λ_min as the direct probe does (measured 0.4 %)
         assert len(probed) == 2 and probed[1] == pytest.approx(probed[0], rel=0.05)
     assert messages[0] == messages[1]
+    # AMG-CG on the same coarse space (its probe is solved by CG instead) names it too
+    with pytest.raises(MechanismError) as exc:
+        analyse(model, solver="amg")
+    assert str(exc.value) == messages[0]
 
 
 def test_optional_unit_loads_are_dropped_on_pmg_and_kept_after_a_fallback(monkeypatch):

@@ -335,7 +335,7 @@ def factorize(
 
         # TET10: the p-coarsening first, smoothed aggregation on the TET4 operator.  SA on
         # the quadratic matrix itself aggregates mid-edge and corner DOFs alike and converges
-        # slowly (56 CG steps of 1.7 s at 1.06M unknowns, benchmarks/README.md)
+        # slowly (56 CG steps and 104 s at 1.06M unknowns, benchmarks/README.md)
         f._impl = TwoLevel(K, coarse, coarse_solver="amg", near_null=near_null)
         f.info.update(
             amg_hierarchy="p-multigrid (TET10 → TET4), then smoothed aggregation",
