@@ -356,7 +356,9 @@ def factorize(
 
 
 def _amg_solve(f: Factorization, b: np.ndarray, rtol: float, maxiter: int) -> np.ndarray:
-    if not hasattr(f._impl, "aspreconditioner"):  # the p-multigrid → SA hierarchy
+    from fem.solve.pmg import TwoLevel
+
+    if isinstance(f._impl, TwoLevel):  # the p-multigrid → SA hierarchy: block CG
         x, iters, ok = pcg(f.K, b, f._impl, rtol, maxiter)
         if not ok:
             raise SolverError(f"AMG-CG did not converge in {iters} iterations")
