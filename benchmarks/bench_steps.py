@@ -18,8 +18,9 @@ Two measurements, each against the linear static step it is meant to be compared
    beam-fidelity model at the load-case pose (the model the main job's nonlinear
    number comes from; the solid models' step is timed by hand, README): the
    linear :func:`fem.solve.analysis.analyse` against
-   :func:`fem.solve.nonlinear.solve_nonlinear` (one increment), as wall time and as the
-   factorisations and iterations the nonlinear one needed.
+   :func:`fem.solve.nonlinear.solve_nonlinear` (one increment, from the linear solution
+   as the runs start it), as wall time and as the factorisations and iterations the
+   nonlinear one needed.
 
 Targets (issue 13): ten modes of a 300k-DOF model in under 1.5 × a static solve; a
 nonlinear step at most five linear solves for the ATHENA load case.
@@ -79,10 +80,10 @@ def nonlinear_against_linear(case_file: Path) -> dict:
     model = beam_model_at_pose(load_case(case_file))
     analyse(model, "auto", recover_stresses=False)  # warm-up: imports, first factorisation
     t = time.perf_counter()
-    analyse(model, "auto", recover_stresses=False)
+    lin = analyse(model, "auto", recover_stresses=False)
     linear = time.perf_counter() - t
     t = time.perf_counter()
-    nl = solve_nonlinear(model, increments=1, tol=1e-8)
+    nl = solve_nonlinear(model, increments=1, tol=1e-8, start=lin.u)  # as the runs do
     nonlinear = time.perf_counter() - t
     return {
         "dofs": int(nl.u.size),

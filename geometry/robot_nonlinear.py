@@ -8,14 +8,14 @@ robot's beam-fidelity model at the same pose (the one its frequencies come from,
 offsets and the connectors' frames turning with their reference points,
 the load (30 N along the instrument and gravity) fixed in direction.  The difference
 says whether the linear step the table reports is adequate for the robot under its
-working load.  One load increment: at a working load the tangent of the undeformed
-robot serves every iteration (one factorisation; see the solver's module).
+working load.  One load increment, from the linear solution (``start``: the linear step
+is solved anyway), so the first tangent is the one there (see the solver's module).
 
 A model the nonlinear step cannot take (a kinematic coupling on some translations only)
 gets the reason instead of a number.  The solid models converge too, from the run's own
 ``model.yaml`` with ``step.nlgeom`` (README, "The solid robots take the nonlinear
-step"), within 0.07 points of this number, at 1–3 minutes more: ATHENA-2's would take
-its run past the main job's five minutes.
+step"), within 0.07 points of this number, at 43 s (ATHENA-1) to 156 s (ATHENA-2) more:
+ATHENA-2's would take its run past the main job's five minutes.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ def nonlinear_tip(model, linear, tip: str) -> dict[str, Any]:
     from fem.solve.nonlinear import solve_nonlinear
 
     try:
-        nl = solve_nonlinear(model, increments=1, tol=1e-8)
+        nl = solve_nonlinear(model, increments=1, tol=1e-8, start=linear.u)
     except (InputError, SolverError) as exc:
         return {"nonlinear": {"skipped": str(exc)}}
     from fem.output.results import tip_nodes
@@ -60,7 +60,8 @@ def nonlinear_tip(model, linear, tip: str) -> dict[str, Any]:
             "iterations": int(last["iterations"]),
             "factorisations": int(nl.factorisations),
             "final_residual": float(last["residuals"][-1]),
-            "step": "static, nlgeom: one increment, loads fixed in direction",
+            "step": "static, nlgeom: one increment from the linear solution, loads fixed in "
+            "direction",
         }
     }
 

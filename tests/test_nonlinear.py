@@ -451,6 +451,82 @@ def test_the_constrained_tangent_is_the_derivative_of_the_reduced_residual(coupl
         assert np.linalg.norm(fd - Kr @ v) <= limit * np.linalg.norm(Kr @ v)
 
 
+@pytest.mark.parametrize("coupling", ["kinematic", "distributing"])
+def test_starting_from_the_linear_solution_skips_the_tangent_at_zero(coupling):
+    """The swinging bar (59°, two increments) from its linear solution: the converged state
+    is the one reached from zero (the same equations solved to the same tolerance: 1e-7 of
+    the largest displacement, the tolerance 1e-8 on the last increment's norm), and the
+    first increment starts where the first iteration from zero would have gone — the bar
+    carries no load on its own nodes, so the tangent at zero is the linear stiffness — so
+    it forms one tangent fewer."""
+    model = swinging_bar(coupling)
+    lin = analyse(model, "superlu")
+    a = solve_nonlinear(model, increments=2)
+    b = solve_nonlinear(model, increments=2, start=lin.u)
+    assert np.abs(b.displacement - a.displacement).max() <= 1e-7 * np.abs(a.displacement).max()
+    assert b.history[0]["start"] == "linear solution"
+    first_a, first_b = a.history[0], b.history[0]
+    assert first_b["iterations"] == first_a["iterations"] - 1
+    assert first_b["factorisations"] == first_a["factorisations"] - 1
+    # its first residual is the one from zero's second iteration: the same state, up to
+    # the rounding of two solves of a system whose soft hinge spring against the stiff bar
+    # makes it ill-conditioned (measured 7.7e-6 with the distributing coupling, 4e-8 with the
+    # kinematic one), which the stretch of the linear step (residual 6e5) magnifies
+    assert first_b["residuals"][0] == pytest.approx(first_a["residuals"][1], rel=1e-4)
+    with pytest.raises(ValueError, match="start"):
+        solve_nonlinear(model, start=lin.u[:-1])
+
+
+def test_a_constraint_conflict_at_a_diverged_iterate_cuts_the_increment_back(monkeypatch):
+    """A diverged iterate can turn a connector's frame onto a motion its ends' other
+    constraints hold (seen on the solid ATHENA-2): the elimination there raises a
+    ConstraintConflict, which must cut the increment back, not end the run as an input
+    error.  Forced here on the second elimination of the swinging bar: the step cuts back
+    once and converges to the state it reaches without the fault (1e-7 of the largest
+    displacement: both converged to 1e-8 on their last increments); a conflict before any
+    step is the model's own and still stops it."""
+    from fem.errors import ConstraintConflict
+    from fem.solve import nonlinear as nlm
+
+    model = swinging_bar("kinematic")
+    ref = solve_nonlinear(model, increments=2)
+    real, calls = nlm.eliminate, []
+
+    def faulty(*args, **kwargs):
+        calls.append(1)
+        if len(calls) in fail_on:
+            raise ConstraintConflict("a locked motion already held", None, "")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(nlm, "eliminate", faulty)
+    fail_on = {2}
+    nl = solve_nonlinear(model, increments=2)
+    assert nl.cutbacks == 1
+    assert np.abs(nl.displacement - ref.displacement).max() <= 1e-7 * np.abs(ref.displacement).max()
+    fail_on, calls[:] = {1}, []
+    with pytest.raises(ConstraintConflict):
+        solve_nonlinear(model, increments=2)
+
+
+def test_a_connector_keeps_its_pivots_while_they_stay_well_conditioned():
+    """The connector equations' pivots (fem/constraints/elimination.py): the previous
+    choice is kept while its block's smallest singular value is at least KEEP_PIVOTS of
+    the one QR's choice has, so that Newton iterations keep their unknowns; a block that
+    has become singular gives way to QR's choice."""
+    from fem.constraints.elimination import KEEP_PIVOTS, _kept_pivots
+
+    E = np.array([[1.0, 0.0, 0.3, 0.0], [0.0, 1.0, 0.0, 0.5]])
+    dofs = np.array([10, 11, 12, 13])
+    qr = np.array([0, 1])  # the identity block: the best conditioned
+    assert np.array_equal(_kept_pivots(E, qr, dofs, np.array([12, 13])), [2, 3])
+    assert np.linalg.svd(E[:, [2, 3]], compute_uv=False)[-1] >= KEEP_PIVOTS  # 0.3 ≥ 0.1
+    E2 = E.copy()
+    E2[0, 2] = 0.01  # the old block's smallest singular value falls to 0.01 < 0.1
+    assert np.array_equal(_kept_pivots(E2, qr, dofs, np.array([12, 13])), qr)
+    # pivots no longer among the columns: QR's choice
+    assert np.array_equal(_kept_pivots(E, qr, dofs, np.array([12, 99])), qr)
+
+
 def test_couplings_and_connectors_at_a_tiny_load_reproduce_the_linear_step():
     """The TET10 bar of test_pmg with a kinematic coupling at its tip, a distributing
     coupling on its top face and a hinge with springs between two reference points, loaded

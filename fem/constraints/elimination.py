@@ -425,6 +425,7 @@ def eliminate(
     dm: DofMap,
     gaps: dict[str, np.ndarray] | None = None,
     tie_points: np.ndarray | None = None,
+    pivots: dict[str, np.ndarray] | None = None,
 ) -> Elimination:
     """Build ``u = T ū + g`` from the model's supports, couplings, ties and connectors.
 
@@ -441,6 +442,10 @@ def eliminate(
         tie_points: ``(n_nodes, 3)`` where the ties' slave nodes are projected onto their
             masters (default: the model's points).  The nonlinear step passes the
             reference configuration: a tie joins material points.
+        pivots: ``{connector name: (k,) full DOFs}`` the pivots a previous elimination
+            chose (:attr:`ConnectorEquations.pivots`).  A connector keeps them while they
+            stay well conditioned (:func:`_kept_pivots`), so that a Newton iteration of
+            the nonlinear step keeps its reduced unknowns and its factorisation.
     """
     from fem.constraints.ties import tie_rows
 
@@ -583,6 +588,8 @@ def eliminate(
             if ind.size == 0:
                 continue
         piv_l = _pick_pivots(E, on_b, where, c, dm, end_dofs, owner_of, names_l)
+        if pivots is not None and c.name in pivots:
+            piv_l = _kept_pivots(E, piv_l, retained[cols], pivots[c.name])
         impose(c.name, "connector", locked, D, end_dofs, cols, E, rhs, piv_l)
     A = A0
     if a_r:
@@ -771,6 +778,24 @@ def _pick_pivots(
         f"(nodes {int(node[end_dofs[0]])} and {int(node[end_dofs[6]])})",
         fix="remove the redundant support/coupling, or make the connector free in those components",
     )
+
+
+# a previous elimination's pivots are kept while their block of the equations is at least
+# this fraction as well conditioned (smallest singular value) as the block QR picks now
+KEEP_PIVOTS = 0.1
+
+
+def _kept_pivots(
+    E: np.ndarray, piv_l: np.ndarray, col_dofs: np.ndarray, prefer: np.ndarray
+) -> np.ndarray:
+    """The pivots (indices into ``E``'s columns ``col_dofs``): the previous ones ``prefer``
+    (full DOFs) while :data:`KEEP_PIVOTS` holds for them, else ``piv_l``, QR's choice."""
+    old = np.flatnonzero(np.isin(col_dofs, prefer))
+    if old.size != piv_l.size or np.array_equal(old, piv_l):
+        return piv_l
+    s_old = np.linalg.svd(E[:, old], compute_uv=False)[-1]
+    s_new = np.linalg.svd(E[:, piv_l], compute_uv=False)[-1]
+    return old if s_old >= KEEP_PIVOTS * s_new else piv_l
 
 
 def _raw(n: int, rows: list[Rows], slave: np.ndarray) -> tuple[sp.csr_matrix, np.ndarray]:

@@ -54,11 +54,17 @@ connector gap ``≤ tol`` of the largest displacement.  Each iteration solves
 ``Tᵀ K T dz = Tᵀ (r − K g)`` and moves by ``T dz + g``: ``g`` carries the supports'
 remaining prescribed increments and the connectors' gaps.  The factorisation is kept
 while each iteration cuts the residual at least tenfold (a nearly linear model: the
-solid ATHENA-1 needs two for its working load), else refreshed, and a tangent formed at
-a residual above :data:`STALE_TANGENT_RESIDUAL` times the load serves one step only: its
-initial-stress part carries stresses far out of equilibrium (a soft mode's linear step
-stretches the bodies it turns), and reused it sent the solid ATHENA-2's soft mode
-astray.
+solid ATHENA-1 needs one for its working load, from its linear solution), else
+refreshed, and a tangent formed at a residual above :data:`STALE_TANGENT_RESIDUAL` times
+the load serves one step only: its initial-stress part carries stresses far out of
+equilibrium (a soft mode's linear step stretches the bodies it turns), and reused it
+sent the solid ATHENA-2's soft mode astray.  A run passes its linear solution as
+``start``: the first increment begins there, not at zero (the first iteration from zero
+computes nearly that state again).  Each connector keeps the pivot DOFs of its locked
+equations from one iteration to the next while they stay well conditioned, so that the
+reduced unknowns, and with them the factorisation, last.  A constraint conflict at an
+iterate (a diverged state can turn a connector's frame onto a motion its ends' other
+constraints hold) cuts the increment back.
 
 Scope: solids (TET4/TET10), beams and shells (corotational,
 :mod:`fem.elements.corotational`) with supports, point and surface loads (a pressure
@@ -85,7 +91,7 @@ from fem.constraints import connectors as conn
 from fem.constraints.elimination import Elimination, eliminate
 from fem.dofs import DofMap
 from fem.elements import geometric, solid
-from fem.errors import InputError, SolverError
+from fem.errors import ConstraintConflict, InputError, SolverError
 from fem.loads import surface_load
 from fem.model import Model, NodalLoad, SurfaceLoad
 from fem.solve import solvers
@@ -451,10 +457,17 @@ def solve_nonlinear(
     max_iterations: int = 25,
     max_cutbacks: int = 5,
     log=None,
+    start: np.ndarray | None = None,
 ) -> NonlinearSolution:
     """Newton–Raphson for ``model`` under its loads, in load increments (see the module).
 
     ``log``: called with one line per iteration (load level, residual, increment, gap).
+    ``start``: ``(n_dofs,)`` the linear solution of the same model and loads (the linear
+    step a run solves anyway for comparison): the first increment, to level t, starts
+    from ``t · start`` instead of from zero.  From zero, its first iteration would step
+    to nearly that state on the tangent at zero (the linear stiffness, plus the load
+    stiffness of loads on coupled nodes), so this saves that tangent and its
+    factorisation (the solid robots: 34–41 s of assembly, reduction and factorisation).
 
     Raises:
         InputError: what the step cannot model yet.
@@ -468,6 +481,8 @@ def solve_nonlinear(
     if model.gravity is not None:
         f_ext = f_ext + gravity_vector(model, dm, model.gravity.acceleration)
     state = _State(np.zeros(dm.n_dofs))
+    if start is not None and np.shape(start) != (dm.n_dofs,):
+        raise ValueError(f"start: {np.shape(start)} values for {dm.n_dofs} DOFs")
     t, dt, cutbacks, history, n_fact = 0.0, 1.0 / increments, 0, [], 0
     el = None
     # the DOFs the supports hold: their internal force (the reaction) scales the residual
@@ -496,10 +511,24 @@ def solve_nonlinear(
         t_new = t + step
         st, ok = state.copy(), False
         its = {"t": t_new, "residuals": [], "increments": [], "gaps": [], "factorisations": 0}
+        if start is not None and t == 0.0:  # the linear solution scales with the load
+            st.u = t_new * np.asarray(start, float)
+            st.t_supports = t_new
+            kin.restore(st)  # coupled nodes on their reference's finite rotation
+            its["start"] = "linear solution"
         fac, K, retained, last_r, tangent_r = None, None, None, None, 0.0
         for _ in range(max_iterations):
             present, gaps = kin.present_model(st, t_new)
-            el = eliminate(present, dm, gaps, tie_points=model.points)
+            keep = None if el is None else {q.name: q.pivots for q in el.equations}
+            try:
+                el = eliminate(present, dm, gaps, tie_points=model.points, pivots=keep)
+            except ConstraintConflict:
+                if not its["residuals"] and t == 0.0:
+                    raise  # the model's own constraints, before any step: the user's to fix
+                # a diverged iterate can turn a connector's frame onto a locked motion its
+                # ends' other constraints hold: the increment is cut back like any other
+                its["residuals"].append(float("inf"))
+                break
             f_spr, K_spr = kin.springs(present, gaps)
             T = el.T
             f_int, _ = internal_force_and_tangent(model, dm, st.u, tangent=False)
@@ -518,10 +547,11 @@ def solve_nonlinear(
                     if extra is not None:
                         K = K + extra
                 Kr = (T.T @ K @ T).tocsr()
-                Kr = 0.5 * (Kr + Kr.T)  # the offset stiffness is symmetrised already
+                method = "superlu" if Kr.shape[0] < 20_000 else "pardiso"
+                if method == "superlu":  # PARDISO reads the upper triangle alone
+                    Kr = 0.5 * (Kr + Kr.T)  # the offset stiffness is symmetrised already
                 fac = None  # one factor in memory at a time
                 try:
-                    method = "superlu" if Kr.shape[0] < 20_000 else "pardiso"
                     fac = solvers.factorize(Kr, method)
                 except SolverError:  # an indefinite tangent (past a limit point): cut back
                     its["residuals"].append(float("inf"))
