@@ -477,6 +477,22 @@ def test_starting_from_the_linear_solution_skips_the_tangent_at_zero(coupling):
         solve_nonlinear(model, start=lin.u[:-1])
 
 
+def test_a_prescribed_displacement_from_the_linear_solution():
+    """The cantilever's tip face pulled down 20 mm (a step driven by a support's value
+    alone): from the linear solution, which holds the prescribed value already, the first
+    increment starts with its supports at their level, and the step reaches the state and
+    the reactions it reaches from zero (measured 1e-15 and 5e-14; bound 1e-7, the step's
+    tolerance with margin) on no more factorisations (measured 2 against 8 in the first
+    increment)."""
+    model = _prescribed_tip(20.0)
+    lin = analyse(model, "superlu")
+    a = solve_nonlinear(model, increments=2)
+    b = solve_nonlinear(model, increments=2, start=lin.u)
+    assert np.abs(b.displacement - a.displacement).max() <= 1e-7 * np.abs(a.displacement).max()
+    assert np.abs(b.reaction - a.reaction).max() <= 1e-7 * np.abs(a.reaction).max()
+    assert b.factorisations <= a.factorisations
+
+
 def test_a_constraint_conflict_at_a_diverged_iterate_cuts_the_increment_back(monkeypatch):
     """A diverged iterate can turn a connector's frame onto a motion its ends' other
     constraints hold (seen on the solid ATHENA-2): the elimination there raises a
