@@ -14,8 +14,8 @@ is solved anyway), so the first tangent is the one there (see the solver's modul
 A model the nonlinear step cannot take (a kinematic coupling on some translations only)
 gets the reason instead of a number.  The solid models converge too, from the run's own
 ``model.yaml`` with ``step.nlgeom`` (README, "The solid robots take the nonlinear
-step"), within 0.07 points of this number, at 43 s (ATHENA-1) to 156 s (ATHENA-2) more:
-ATHENA-2's would take its run past the main job's five minutes.
+step"), within 0.07 points of this number, at 43 s (ATHENA-1) to 156 s (ATHENA-2 at size
+factor 1.19) more: ATHENA-2's would take its run past the main job's five minutes.
 """
 
 from __future__ import annotations
