@@ -45,8 +45,12 @@ def solid_geometric_stiffness(geo: solid.Geometry, sigma: np.ndarray) -> np.ndar
         sigma: ``(n_cells, n_qp, 3, 3)`` prestress at the same points, MPa.
     """
     n, _, a, _ = geo.dN.shape
-    s_dn = np.einsum("eqij,eqbj->eqib", sigma, geo.dN)  # σ · ∇N_b
-    H = np.einsum("eqai,eqib,eq->eab", geo.dN, s_dn, geo.dV)  # ∫ ∇N_a·σ·∇N_b
+    # ∫ ∇N_a·σ·∇N_b as batched matmuls over the points (a three-operand einsum is not
+    # contracted pairwise and costs several times more on a robot's 70k TET10 cells)
+    q = geo.dN.shape[1]
+    dN = geo.dN.reshape(n * q, a, 3)
+    s_dn = np.matmul(np.asarray(sigma).reshape(n * q, 3, 3), dN.transpose(0, 2, 1))  # σ ∇N_b
+    H = np.matmul(dN * geo.dV.reshape(-1, 1, 1), s_dn).reshape(n, q, a, a).sum(axis=1)
     K = np.zeros((n, a, 3, a, 3))
     for i in range(3):  # δ_ij: the same scalar block on each component
         K[:, :, i, :, i] = H

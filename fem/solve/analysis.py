@@ -236,14 +236,68 @@ def _connector_springs(model: Model, dm: DofMap) -> sp.csr_matrix:
 
 
 def reduce_matrix(K: sp.csr_matrix, el: Elimination) -> sp.csr_matrix:
-    """``Tᵀ K T``; a plain row/column selection when T only drops fixed DOFs (much faster)."""
+    """``Tᵀ K T`` ``(n_retained, n_retained)``: a plain row/column selection when T only
+    drops fixed DOFs; else in the elimination's two stages, ``Sᵀ (T0ᵀ K T0) S`` with ``T0``
+    the supports' and couplings' map and ``S = T[retained0]`` the connectors' (``T = T0 S``:
+    T0 is the identity on the DOFs it retains), each by :func:`_congruence`.
+
+    Why two stages: a connector between two distributing couplings' references writes its
+    pivots on every DOF of both bores, and a kinematic coupling whose reference is such a
+    pivot then gives each of its nodes that dense row; in one product the rows of the
+    coupled nodes meet each other through K, a dense outer product per K entry.  In
+    stages, T0 first sums the coupled nodes onto their reference (six DOFs), and only the
+    connectors' few pivots carry dense rows (the solid ATHENA-2, 423k unknowns, 73M
+    entries: 4.1 s against 13.9 s, the same matrix to 1e-15)."""
     T = el.T
     if T.nnz == T.shape[1] and np.all(T.data == 1.0):
         Kr = K[el.retained][:, el.retained]
+    elif el.T0 is None or el.T0 is T:
+        Kr = _congruence(K, T, el.retained)
     else:
-        Kr = (T.T @ K @ T).tocsr()
+        K0 = _congruence(K, el.T0, el.retained0)
+        pos = np.full(T.shape[0], -1)
+        pos[el.retained0] = np.arange(el.retained0.size)
+        Kr = _congruence(K0, T[el.retained0], pos[el.retained])
     Kr.sort_indices()
     return Kr
+
+
+def _congruence(K: sp.csr_matrix, T: sp.csr_matrix, retained: np.ndarray) -> sp.csr_matrix:
+    """``Tᵀ K T`` for a map ``T`` ``(n, m)`` that is the identity on the rows ``retained``
+    ``(m,)`` (``T[retained[j]] = e_j``): with ``d`` the other nonzero rows and ``C = T[d]``,
+    ``K[r, r] + K[r, d] C + Cᵀ K[d, r] + Cᵀ K[d, d] C`` — the identity part is a selection,
+    not a product through every entry of K.  Falls back to the product for any other T."""
+    K = sp.csr_matrix(K)
+    n, m = T.shape
+    counts = np.diff(T.indptr)
+    first = T.indptr[:-1]
+    one = np.flatnonzero(counts == 1)
+    col = T.indices[first[one]]
+    own = one[(T.data[first[one]] == 1.0) & (retained[col] == one)]
+    if own.size != m:
+        return (T.T @ K @ T).tocsr()
+    identity = np.zeros(n, bool)
+    identity[own] = True
+    dep = np.flatnonzero(~identity & (counts > 0))
+    K_r = K[retained]
+    Kr = _sorted(K_r[:, retained])
+    if dep.size:
+        C = T[dep]
+        Ct = C.T.tocsr()
+        K_d = K[dep]
+        # sorted before adding: scipy adds canonical CSR by a merge, anything else by a
+        # slower general pass (products come out unsorted; 3.9 s against 1 s on ATHENA-2)
+        terms = [K_r[:, dep] @ C, Ct @ K_d[:, retained], Ct @ (K_d[:, dep] @ C)]
+        extra = _sorted(terms[0]) + _sorted(terms[1])
+        Kr = Kr + (extra + _sorted(terms[2]))
+    return Kr.tocsr()
+
+
+def _sorted(M: sp.spmatrix) -> sp.csr_matrix:
+    """``M`` as CSR with sorted indices (in place when it is CSR already)."""
+    M = M.tocsr()
+    M.sort_indices()
+    return M
 
 
 def load_vector(model: Model, dm: DofMap, loads_=None) -> np.ndarray:

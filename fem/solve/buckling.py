@@ -139,7 +139,7 @@ def buckling(
         K, _ = assemble(model, dm)  # a second assembly: analyse does not return its K
         Kr = reduce_matrix(K, el)
         Kg = geometric_stiffness(model, dm, pre.u)
-        Kgr = (el.T.T @ Kg @ el.T).tocsr()
+        Kgr = reduce_matrix(Kg, el)
     n = Kr.shape[0]
     k = int(min(modes, n))
     info: dict = {"unknowns": n}

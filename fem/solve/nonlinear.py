@@ -58,7 +58,14 @@ solid ATHENA-1 needs one for its working load, from its linear solution), else
 refreshed, and a tangent formed at a residual above :data:`STALE_TANGENT_RESIDUAL` times
 the load serves one step only: its initial-stress part carries stresses far out of
 equilibrium (a soft mode's linear step stretches the bodies it turns), and reused it
-sent the solid ATHENA-2's soft mode astray.  A run passes its linear solution as
+sent the solid ATHENA-2's soft mode astray.  A step on a kept factorisation that raises
+the residual is undone, and the tangent formed at the state it left (the solid ATHENA-2:
+the tangent formed at residual 0.66 took 2e-6 to 8e-4; ATHENA-1's, formed at 0.71, serves
+its whole step).  Every free solid body (its elements' connected component, with the
+kinematic couplings' references on it and no support) turns by the finite rotation of
+its increment's rigid part (:meth:`_Kinematics._body_turn`): a linearised turn ``ω × r``
+stretches a body by ``½|ω|²``, which on ATHENA-2's links turning 3–12 mrad is twenty
+times their elastic strain.  A run passes its linear solution as
 ``start``: the first increment begins there, not at zero (the first iteration from zero
 computes nearly that state again).  Each connector keeps the pivot DOFs of its locked
 equations from one iteration to the next while they stay well conditioned, so that the
@@ -95,7 +102,7 @@ from fem.errors import ConstraintConflict, InputError, SolverError
 from fem.loads import surface_load
 from fem.model import Model, NodalLoad, SurfaceLoad
 from fem.solve import solvers
-from fem.solve.analysis import build_dofmap, gravity_vector, load_vector
+from fem.solve.analysis import build_dofmap, gravity_vector, load_vector, reduce_matrix
 
 CHUNK_CELLS = 40_000
 # the tangent is factorised again when an iteration cuts the residual less than this
@@ -105,6 +112,9 @@ REFACTOR_RATE = 0.1
 # mode's linear step stretches the stiff bodies it turns), and a second step on it sends
 # the soft mode astray (the solid ATHENA-2: residuals 531, 1.2, then 714)
 STALE_TANGENT_RESIDUAL = 10.0
+# free solid bodies turn finitely in each update (False: the plain additive update, which
+# the tests compare against)
+BODY_TURN = True
 
 
 @dataclass(frozen=True)
@@ -122,7 +132,9 @@ class NonlinearSolution:
             loads turned), N and N·mm.
         elimination: the constraints linearised at the converged configuration.
         history: one entry per accepted increment: ``{t, iterations, residuals,
-            increments, gaps, factorisations}`` (relative norms per iteration).
+            increments, gaps, factorisations}`` (relative norms per iteration), with
+            ``undone``: the iterations (from 1) that undid the step before them, where
+            a step on a kept factorisation raised the residual.
         cutbacks: how many times an increment was halved.
         factorisations: how many tangents were factorised in all.
     """
@@ -198,6 +210,7 @@ class _Kinematics:
         self.tr_node, self.tr_comp = node[self.tr_dofs], comp[self.tr_dofs]
         self.six = np.nonzero(dm.ndof == 6)[0]
         self.rot_dofs = dm.offset[self.six][:, None] + 3 + np.arange(3)  # (n6, 3)
+        self._solid_bodies()
         follow = [ld for ld in model.loads if getattr(ld, "follows", False)]
         self.followers = [ld for ld in follow if isinstance(ld, NodalLoad)]
         self.pressures = [ld for ld in follow if isinstance(ld, SurfaceLoad)]
@@ -209,6 +222,79 @@ class _Kinematics:
                     None,
                     "apply it at a reference point coupled to the surface, or drop follows",
                 )
+
+    def _solid_bodies(self) -> None:
+        """The free solid bodies: connected components of the solid elements (joined
+        through ties and kinematic couplings, references included), without those that
+        hold beam or shell nodes or supported nodes.
+        ``body_nodes`` ``(m,)``, ``body`` ``(m,)`` their body index, ``body_dofs`` ``(m, 3)``."""
+        from scipy.sparse.csgraph import connected_components
+
+        m, n = self.model, self.dm.n_nodes
+        cells = [p.cells for p in m.parts if p.kind not in ("beam2", "tri3")]
+        self.body_nodes = np.zeros(0, np.int64)
+        if not cells:
+            return
+        rows = [np.repeat(c[:, 0], c.shape[1]) for c in cells]
+        cols = [c.ravel() for c in cells]
+        # a tie's slaves and masters move as one body; so do a kinematic coupling's nodes
+        # and its reference, which must turn with them: restore() rebuilds the nodes from
+        # it, and a reference left on the linearised turn would shift them all by
+        # ½|ω|² of their body's size against their neighbours
+        joined = [np.concatenate([np.ravel(t.slave), np.ravel(t.master)]) for t in m.ties]
+        joined += [np.append(np.ravel(kc.nodes), kc.reference) for kc in m.kinematic_couplings]
+        for both in joined:
+            rows.append(np.full(both.size, both[0]))
+            cols.append(both)
+        rows, cols = np.concatenate(rows), np.concatenate(cols)
+        graph = sp.coo_matrix((np.ones(rows.size, np.int8), (rows, cols)), shape=(n, n))
+        _, label = connected_components(graph, directed=False)
+        # beams and shells turn by their own rotations; supports prescribe their nodes
+        other = [p.cells.ravel() for p in m.parts if p.kind in ("beam2", "tri3")]
+        held = [np.asarray(s.nodes, np.int64).ravel() for s in m.supports]
+        bad = np.zeros(label.max() + 1, bool)
+        bad[label[np.concatenate([np.zeros(0, np.int64), *other, *held])]] = True
+        nodes = np.unique(cols)
+        nodes = nodes[~bad[label[nodes]]]
+        self.body_nodes = nodes
+        _, self.body = np.unique(label[nodes], return_inverse=True)
+        self.body_dofs = self._tr(nodes)
+
+    def _body_turn(self, st: _State, du: np.ndarray) -> np.ndarray:
+        """``(m, 3)`` what the free solid bodies' nodes move beyond ``du``: each body turns by
+        the finite rotation of its increment's rigid part instead of the linearised one.
+
+        Per body, the least-squares rigid part of ``du`` about the centroid ``c`` of the
+        present positions ``x``: ``d_i ≈ a + ω × r_i``, ``r_i = x_i − c``,
+        ``(Σ |r|² I − r rᵀ) ω = Σ r × d``; the nodes go to ``c + a + exp([ω]×)(r_i + e_i)``
+        with ``e_i = d_i − a − ω × r_i`` the deforming part, i.e. beyond ``du`` by
+        ``(exp − I − [ω]×) r_i + (exp − I) e_i`` (formed so, by Rodrigues, to keep its
+        relative precision at small ω).  The same to first order, so Newton's rate holds;
+        but a linearised turn ``ω × r`` stretches a body by ``½|ω|²`` — on the solid ATHENA-2
+        (links turning 3–12 mrad) twenty times its elastic strain, a first residual of 531
+        times the load from the linear solution, and about ``531 (δω/ω)²`` after each later
+        correction of the soft mode's turn."""
+        b, tr = self.body, self.body_dofs
+        nb = int(b.max()) + 1
+        per = lambda v: np.stack(  # noqa: E731  (body sums of the columns of v)
+            [np.bincount(b, v[:, k], nb) for k in range(v.shape[1])], axis=1
+        )
+        cnt = np.bincount(b, minlength=nb)[:, None].astype(float)
+        x = self.model.points[self.body_nodes] + st.u[tr]
+        d = du[tr]
+        r = x - (per(x) / cnt)[b]
+        a = per(d) / cnt
+        rr = np.einsum("ni,nj->nij", r, r).reshape(-1, 9)
+        J = per(rr).reshape(nb, 3, 3)
+        J = np.trace(J, axis1=1, axis2=2)[:, None, None] * np.eye(3) - J
+        w = np.linalg.solve(J, per(np.cross(r, d))[:, :, None])[:, :, 0]
+        e = d - a[b] - np.cross(w[b], r)
+        phi = np.linalg.norm(w, axis=1)
+        s1 = np.sinc(phi / np.pi)  # exp([ω]×) − I = s1 S + s2 S², S = [ω]×
+        s2 = 0.5 * np.sinc(phi / (2 * np.pi)) ** 2
+        Sr, Se = np.cross(w[b], r), np.cross(w[b], e)
+        SSr, SSe = np.cross(w[b], Sr), np.cross(w[b], Se)
+        return (s1 - 1.0)[b, None] * Sr + s2[b, None] * (SSr + SSe) + s1[b, None] * Se
 
     def follower_loads(self, st: _State) -> np.ndarray:
         """``(n_dofs,)`` the follower loads turned by their nodes' present rotation,
@@ -244,8 +330,13 @@ class _Kinematics:
         return st.u[self.dm.offset[node] + 3 : self.dm.offset[node] + 6]
 
     def update(self, st: _State, du: np.ndarray) -> None:
-        """Translations add; rotations compose, ``Λ ← exp(δθ) Λ`` (quaternions)."""
+        """Translations add; rotations compose, ``Λ ← exp(δθ) Λ`` (quaternions); every
+        free solid body turns by the finite rotation of its increment's rigid part
+        (:meth:`_body_turn`)."""
+        turn = self._body_turn(st, du) if self.body_nodes.size and BODY_TURN else None
         st.u[self.tr_dofs] += du[self.tr_dofs]
+        if turn is not None:
+            st.u[self.body_dofs] += turn
         if self.six.size:
             new = _rotation(du[self.rot_dofs]) * _rotation(st.u[self.rot_dofs])
             st.u[self.rot_dofs] = new.as_rotvec().reshape(-1, 3)
@@ -381,14 +472,14 @@ def internal_force_and_tangent(
     displacement ``u`` ``(n_dofs,)`` (see the module docstring); ``tangent=False``: the
     force alone (None for the tangent: an iteration that keeps its factorisation)."""
     f = np.zeros(dm.n_dofs)
-    K = sp.csr_matrix((dm.n_dofs, dm.n_dofs))
+    mats: list[sp.csr_matrix] = []  # per chunk; summed pairwise at the end
     for kind in ("beam2", "tri3"):
         parts = [p for p in model.parts if p.kind == kind]
         if parts:  # all beams (shells) in one vectorised call: robots have many small links
             fb, kb = _corotational_force(parts, model.points, dm, u, tangent)
             f += fb
             if tangent:
-                K = K + kb
+                mats.append(kb)
     for part in model.parts:
         if part.kind in ("beam2", "tri3"):
             continue
@@ -405,7 +496,7 @@ def internal_force_and_tangent(
             E = 0.5 * (Hd + np.swapaxes(Hd, -1, -2) + np.einsum("eqki,eqkj->eqij", Hd, Hd))
             S = 2 * mu * E + lam * np.trace(E, axis1=-2, axis2=-1)[..., None, None] * np.eye(3)
             P = F @ S  # first Piola–Kirchhoff
-            fe = np.einsum("eqiJ,eqaJ,eq->eai", P, n, geo.dV)
+            fe = np.einsum("eqiJ,eqaJ->eai", P * geo.dV[..., None, None], n)
             f += assemble_vector(fe.reshape(cells.shape[0], -1), dofs, dm.n_dofs)
             if not tangent:
                 continue
@@ -415,11 +506,27 @@ def internal_force_and_tangent(
             H = np.einsum("eqaJ,eqbJ->eqab", n, n)
             FFt = F @ np.swapaxes(F, -1, -2)
             km = lam * A + mu * A.transpose(0, 1, 4, 3, 2)
-            km += mu * np.einsum("eqab,eqij,eq->eaibj", H, FFt, geo.dV)
+            # μ ∫ (n_a·n_b) F Fᵀ: a batched matmul over the points (the three-operand einsum
+            # was half the tangent's element time)
+            e, q, a = H.shape[:3]
+            Hw = (H * geo.dV[..., None, None]).reshape(e, q, a * a).transpose(0, 2, 1)
+            HF = np.matmul(Hw, FFt.reshape(e, q, 9)).reshape(e, a, a, 3, 3)
+            km += mu * HF.transpose(0, 1, 3, 2, 4)
             nn = 3 * cells.shape[1]
             ke = km.reshape(-1, nn, nn) + geometric.solid_geometric_stiffness(geo, S)
-            K = K + assemble_matrix(ke, dofs, dm.n_dofs)
-    return f, (sp.csr_matrix(K) if tangent else None)
+            mats.append(assemble_matrix(ke, dofs, dm.n_dofs))
+    return f, (_pairwise_sum(mats, dm.n_dofs) if tangent else None)
+
+
+def _pairwise_sum(mats: list[sp.csr_matrix], n: int) -> sp.csr_matrix:
+    """The sum of ``mats`` ``(n, n)`` in a balanced tree: each entry is copied about
+    log₂(len) times, not once per later chunk (the solid ATHENA-2's 22 parts: 2.2 s of
+    running additions)."""
+    mats = [sp.csr_matrix(m) for m in mats] or [sp.csr_matrix((n, n))]
+    while len(mats) > 1:
+        pairs = [a + b for a, b in zip(mats[::2], mats[1::2], strict=False)]
+        mats = pairs + mats[len(mats) - len(mats) % 2 :]  # and the odd one out
+    return mats[0]
 
 
 def _corotational_force(parts, points: np.ndarray, dm: DofMap, u: np.ndarray, tangent: bool):
@@ -512,11 +619,12 @@ def solve_nonlinear(
         st, ok = state.copy(), False
         its = {"t": t_new, "residuals": [], "increments": [], "gaps": [], "factorisations": 0}
         if start is not None and t == 0.0:  # the linear solution scales with the load
-            st.u = t_new * np.asarray(start, float)
+            kin.update(st, t_new * np.asarray(start, float))  # the bodies turn finitely
             st.t_supports = t_new
             kin.restore(st)  # coupled nodes on their reference's finite rotation
             its["start"] = "linear solution"
         fac, K, retained, last_r, tangent_r = None, None, None, None, 0.0
+        back, reused = None, False  # the state before the last step; on a factor in hand?
         for _ in range(max_iterations):
             present, gaps = kin.present_model(st, t_new)
             keep = None if el is None else {q.name: q.pivots for q in el.equations}
@@ -537,16 +645,32 @@ def solve_nonlinear(
             rr = T.T @ r
             fn = max(np.linalg.norm(T.T @ f_now), np.linalg.norm(f_int[held]), 1e-300)
             rel_r = float(np.linalg.norm(rr) / fn)
+            rose = None
+            if reused and rel_r > back[-1]:
+                # the factor in hand raised the residual (the solid ATHENA-2: from 2e-6 to
+                # 8e-4 on the tangent formed at 0.66, while ATHENA-1's, formed at 0.71, serves
+                # on): undo that step and form the tangent at the state it left
+                rose = rel_r
+                st, el, present, gaps, f_spr, K_spr, f_now, r, rr, fn, rel_r = back
+                T = el.T
+                its.setdefault("undone", []).append(len(its["residuals"]) + 1)
+            back = (st.copy(), el, present, gaps, f_spr, K_spr, f_now, r, rr, fn, rel_r)
             # (a step driven by prescribed values alone starts from a zero residual)
             slow = bool(last_r) and rel_r > REFACTOR_RATE * last_r
             stale = tangent_r > STALE_TANGENT_RESIDUAL
-            fac_new = fac is None or slow or stale or not np.array_equal(retained, el.retained)
+            fac_new = (
+                rose is not None
+                or fac is None
+                or slow
+                or stale
+                or not np.array_equal(retained, el.retained)
+            )
             if fac_new:
                 _, K = internal_force_and_tangent(model, dm, st.u)
                 for extra in (K_spr, kin.offset_stiffness(st, r)):
                     if extra is not None:
                         K = K + extra
-                Kr = (T.T @ K @ T).tocsr()
+                Kr = reduce_matrix(K, el)
                 method = "superlu" if Kr.shape[0] < 20_000 else "pardiso"
                 if method == "superlu":  # PARDISO reads the upper triangle alone
                     Kr = 0.5 * (Kr + Kr.T)  # the offset stiffness is symmetrised already
@@ -556,7 +680,8 @@ def solve_nonlinear(
                 except SolverError:  # an indefinite tangent (past a limit point): cut back
                     its["residuals"].append(float("inf"))
                     break
-                retained, tangent_r = el.retained, rel_r
+                # the tangent at the unloaded state is the linear stiffness, never stale
+                retained, tangent_r = el.retained, (rel_r if np.any(st.u) else 0.0)
                 its["factorisations"] += 1
             last_r = rel_r
             # du = T dz + g: the particular part g (the supports' remaining prescribed
@@ -569,6 +694,7 @@ def solve_nonlinear(
                 rr = rr - T.T @ (K @ el.g)
             dz = fac.solve(rr)
             du = T @ dz + el.g
+            reused = not fac_new
             kin.update(st, du)
             st.t_supports = t_new
             kin.restore(st)
@@ -584,6 +710,12 @@ def solve_nonlinear(
                     f"nlgeom t = {t_new:.4g}, iteration {len(its['residuals'])}: residual "
                     f"{rel_r:.2e}, increment {rel_u:.2e}, connector gap {gap:.2e}"
                     + (", tangent factorised" if its["factorisations"] and fac_new else "")
+                    + (
+                        f" (the step before raised the residual to {rose:.2e} on the factor in "
+                        "hand: undone)"
+                        if rose is not None
+                        else ""
+                    )
                 )
             if not np.isfinite(rel_u):
                 break
