@@ -526,10 +526,11 @@ def test_a_linearised_rigid_turn_moves_the_free_body_rigidly(coupling, monkeypat
 
 def test_a_step_that_raises_the_residual_on_a_kept_factor_is_undone():
     """The swinging bar (kinematic couplings, two increments) keeps its factorisation while
-    the residual falls tenfold; twice a step on the kept factor raises it instead (measured
-    6.5e-3 and 4.4e-7 before them).  Each such step is undone: the next iteration starts
-    from the state it left (the very same residual) with a tangent formed there, and the
-    increments still converge to the step's tolerance."""
+    the residual falls tenfold; three times a step on the kept factor raises it instead
+    (measured from 6.5e-3 and 4.4e-7 in the first increment, 7.7e-5 in the second).  Each
+    such step is undone: the next iteration starts from the state it left (the very same
+    residual) with a tangent formed there, and the increments still converge to the step's
+    tolerance."""
     nl = solve_nonlinear(swinging_bar("kinematic"), increments=2)
     undone = [(h, k) for h in nl.history for k in h.get("undone", [])]
     assert len(undone) >= 1

@@ -276,9 +276,10 @@ class _Kinematics:
         correction of the soft mode's turn."""
         b, tr = self.body, self.body_dofs
         nb = int(b.max()) + 1
-        per = lambda v: np.stack(  # noqa: E731  (body sums of the columns of v)
-            [np.bincount(b, v[:, k], nb) for k in range(v.shape[1])], axis=1
-        )
+
+        def per(v: np.ndarray) -> np.ndarray:  # (nb, k) body sums of the columns of v
+            return np.stack([np.bincount(b, v[:, k], nb) for k in range(v.shape[1])], axis=1)
+
         cnt = np.bincount(b, minlength=nb)[:, None].astype(float)
         x = self.model.points[self.body_nodes] + st.u[tr]
         d = du[tr]
@@ -680,8 +681,7 @@ def solve_nonlinear(
                 except SolverError:  # an indefinite tangent (past a limit point): cut back
                     its["residuals"].append(float("inf"))
                     break
-                # the tangent at the unloaded state is the linear stiffness, never stale
-                retained, tangent_r = el.retained, (rel_r if np.any(st.u) else 0.0)
+                retained, tangent_r = el.retained, rel_r
                 its["factorisations"] += 1
             last_r = rel_r
             # du = T dz + g: the particular part g (the supports' remaining prescribed
