@@ -497,7 +497,7 @@ def test_a_linearised_rigid_turn_moves_the_free_body_rigidly(coupling, monkeypat
     dm = build_dofmap(model)
     rp = model.reference_points
 
-    def turned(omega: float, body_turn: bool = True) -> np.ndarray:
+    def turned(omega: float, body_turn: bool = True) -> tuple[np.ndarray, np.ndarray]:
         monkeypatch.setattr(nlm, "BODY_TURN", body_turn)
         kin = nlm._Kinematics(model, dm)
         du = np.zeros(dm.n_dofs)
