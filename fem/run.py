@@ -507,7 +507,13 @@ def _nonlinear_step(case, model, tmp: Path, name: str, notes, timer, images, cam
 
     lin = analyse(model, case.solver.method, timer, case.solver.rtol, recover_stresses=False)
     with timer.stage("nlgeom", f"{case.step.increments} increments"):
-        nl = solve_nonlinear(model, case.step.increments, case.step.tolerance, start=lin.u)
+        nl = solve_nonlinear(
+            model,
+            case.step.increments,
+            case.step.tolerance,
+            start=lin.u,
+            log=lambda line: timer.say(f"  {line}"),  # each iteration, as it ends (Abaqus' .sta)
+        )
     for h in nl.history:
         timer.say(
             f"  t = {h['t']:.4g}: {h['iterations']} iterations, residuals "

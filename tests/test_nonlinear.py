@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
 import shutil
 
 import numpy as np
@@ -32,7 +33,9 @@ from fem.model import (
     SurfaceLoad,
     Tie,
 )
+from fem.solve import solvers
 from fem.solve.analysis import analyse, build_dofmap
+from fem.solve.mkl_pardiso import PardisoSPD
 from fem.solve.nonlinear import internal_force_and_tangent, solve_nonlinear
 
 MAT = material()
@@ -827,11 +830,12 @@ def test_shell_strip_rolls_into_a_quarter_circle_under_an_end_moment():
     assert _strip_tip(nl) == pytest.approx([(rho - L) / L, 0.0, rho / L], abs=1e-3)
 
 
-def test_nonlinear_step_from_a_case_file(tmp_path):
+def test_nonlinear_step_from_a_case_file(tmp_path, capsys):
     """``step: {nlgeom: true}`` on the verification cantilever at 10 kN (PL²/EI = 0.57):
     the run reports the nonlinear tip displacement beside the linear one, their
     difference against the elastica's (−3.49 %), balance of forces and moments about the
-    deformed shape, the VTU with both fields and the report."""
+    deformed shape, the VTU with both fields and the report; its log shows each
+    iteration as it ends (Abaqus' status file), one line per iteration in the results."""
     from pathlib import Path
 
     import meshio
@@ -844,10 +848,11 @@ def test_nonlinear_step_from_a_case_file(tmp_path):
     text = (src / "cantilever.yaml").read_text().replace("[0, 0, -100]", "[0, 0, -10000]")
     (tmp_path / "c.yaml").write_text(text + "step: {nlgeom: true, increments: 4}\n")
     out = tmp_path / "out"
-    assert (
-        main([str(tmp_path / "c.yaml"), "--out", str(out), "--quiet", "--set", "mesh.size=5"]) == 0
-    )
+    assert main([str(tmp_path / "c.yaml"), "--out", str(out), "--set", "mesh.size=5"]) == 0
     res = jsonio.loads_strict((out / "results.json").read_text())
+    logged = capsys.readouterr()
+    lines = re.findall(r"nlgeom t = [\d.]+, iteration \d+: residual", logged.out + logged.err)
+    assert len(lines) == sum(res["nlgeom"]["iterations"]) >= 4
     assert res["step"] == "static, nlgeom" and res["nlgeom"]["increments"] == 4
     alpha = 1e4 * 100.0**2 / (MAT.E * 10.0**4 / 12)
     ex, ez = elastica_tip(alpha)
@@ -895,3 +900,21 @@ def test_the_staged_reduction_is_the_triple_product(coupling):
         plain = (el.T.T @ M @ el.T).toarray()
         staged = reduce_matrix(M, el).toarray()
         assert np.abs(staged - plain).max() <= 1e-14 * np.abs(plain).max()
+
+
+def test_fresh_tangents_reuse_the_pardiso_analysis_with_the_same_answer(monkeypatch):
+    """The swinging bar (distributing couplings: many tangents) on PARDISO, as a model
+    past ``SMALL_SYSTEM`` unknowns is: every tangent after the second is factorised on
+    the analysis in hand (the pattern holds; the first, at rest, lacks the entries that
+    a turn fills in: measured 18 of 20), and the step ends where it ends with a fresh
+    analysis for each (the reference, the phase-12 path), to the step's tolerance 1e-8
+    (measured: the same iterations, the same displacements to the last bit)."""
+    monkeypatch.setattr(solvers, "SMALL_SYSTEM", 0)
+    a = solve_nonlinear(swinging_bar("distributing"), increments=2)
+    reused = sum(h.get("analyses_reused", 0) for h in a.history)
+    assert a.factorisations >= 3 and reused >= a.factorisations - 2
+    monkeypatch.setattr(PardisoSPD, "refactorize", lambda self, upper, drop_below=0.0: False)
+    b = solve_nonlinear(swinging_bar("distributing"), increments=2)
+    assert not any("analyses_reused" in h for h in b.history)
+    scale = np.abs(b.displacement).max()
+    assert np.abs(a.displacement - b.displacement).max() <= 1e-8 * scale

@@ -200,3 +200,93 @@ def test_auto_moves_on_when_the_factor_does_not_fit(system, monkeypatch, capsys)
     assert np.abs(sol.displacement - ref).max() < 1e-8 * np.abs(ref).max()
     with pytest.raises(OutOfMemory):
         analyse(model, solver="pardiso")
+
+
+def test_a_kept_pardiso_analysis_factorises_new_values_on_its_pattern(system):
+    """Newton's tangents share a pattern: the numerical factorisation on the analysis in
+    hand (phase 22) solves the new matrix as a fresh factorisation (phase 12) does.  The
+    reference is the fresh factorisation's answer: the same ordering, so the same
+    arithmetic (measured: 0 and 2e-16 apart); the old values' factor answers 4e4 times
+    off, so 1e-9 leaves room for rounding amplified by cond(K) and none for a stale
+    factor."""
+    _, K, b, _ = system
+    K = (0.5 * (K + K.T)).tocsr()  # the assembly keeps a few explicit zeros; a sum drops them
+    rng = np.random.default_rng(3)
+
+    def off(M, x):  # ‖x − M⁻¹ b‖ / ‖M⁻¹ b‖, M⁻¹ b from a fresh factorisation
+        ref = solvers.factorize(M, "pardiso").solve(b, refine=False)
+        return float(np.linalg.norm(x - ref) / np.linalg.norm(ref))
+
+    # new values on the same pattern: K plus a symmetric positive perturbation of its entries
+    D = K.copy()
+    D.data = np.abs(D.data) * rng.uniform(0.0, 0.1, D.nnz)
+    K2 = (K + 0.5 * (D + D.T) + sp.diags(np.asarray(abs(D).sum(axis=1)).ravel())).tocsr()
+    K2.sort_indices()
+    assert np.array_equal(K2.indices, K.indices)  # the same pattern
+    f = solvers.factorize(K, "pardiso")
+    x_old = f.solve(b, refine=False)
+    g = solvers.factorize(K2, "pardiso", reuse=f)
+    assert g.info["analysis_reused"] == 1 and f._impl is None  # the factor was handed over
+    assert off(K2, x_old) > 1.0  # the test can tell the old factor from the new
+    assert off(K2, g.solve(b, refine=False)) < 1e-9
+    # a pattern within the analysed one (a block of off-diagonal entries dropped, as a
+    # value that cancels to zero drops out of a sparse product): padded with zeros
+    C = sp.triu(K2, 1).tocoo()
+    drop = (C.row < K.shape[0] // 50) & (C.col > C.row + 10)  # (in 2 % of the rows)
+    C = sp.csr_matrix((C.data[~drop], (C.row[~drop], C.col[~drop])), shape=K.shape)
+    K3 = (C + C.T + sp.diags(2.0 * K2.diagonal())).tocsr()
+    assert K3.nnz < K.nnz
+    h = solvers.factorize(K3, "pardiso", reuse=g)
+    assert h.info["analysis_reused"] == 2
+    assert off(K3, h.solve(b, refine=False)) < 1e-9
+    # entries outside it at rounding level (1e-17 √(a_ii a_jj)): left out, reused
+    n = K.shape[0]
+    far = 1e-17 * np.sqrt(K.diagonal()[0] * K.diagonal()[n - 1])
+    N = (K + sp.csr_matrix(([far, far], ([0, n - 1], [n - 1, 0])), K.shape)).tocsr()
+    q = solvers.factorize(N, "pardiso", reuse=h)
+    assert q.info["analysis_reused"] == 3 and q.info["dropped_entries"] == 1
+    assert off(N, q.solve(b, refine=False)) < 1e-9
+    # an entry outside it that counts (1e-3 N/mm, 1e-9 of √(a_ii a_jj)): a fresh analysis
+    E = (K + sp.csr_matrix(([1e-3, 1e-3], ([0, n - 1], [n - 1, 0])), K.shape)).tocsr()
+    e = solvers.factorize(E, "pardiso", reuse=q)
+    assert "analysis_reused" not in e.info and q._impl is None
+    assert off(E, e.solve(b, refine=False)) < 1e-12
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_values_onto_an_analysed_pattern_against_entry_by_entry_lookup(seed, monkeypatch):
+    """:func:`fem.solve.mkl_pardiso._onto_pattern` against a dictionary of the analysed
+    pattern's (row, column) → position: every value lands on its entry, zeros elsewhere,
+    and the entries outside come back (exact: no arithmetic)."""
+    from fem.solve import mkl_pardiso
+
+    monkeypatch.setattr(mkl_pardiso, "_MOST_ROWS_DIFFER", 1.0)
+    rng = np.random.default_rng(seed)
+    for _ in range(50):
+        n = int(rng.integers(1, 30))
+        A = sp.random(n, n, density=rng.uniform(0.0, 0.5), random_state=rng, format="csr")
+        A.sort_indices()
+        B = A.tolil()
+        for _ in range(int(rng.integers(0, 6))):  # a few entries added or removed
+            i, j = rng.integers(0, n, 2)
+            B[i, j] = 0.0 if B[i, j] else rng.uniform(1.0, 2.0)
+        B = B.tocsr()
+        B.eliminate_zeros()
+        B.sort_indices()
+        B.data = rng.uniform(1.0, 2.0, B.nnz)
+        a, rows, cols, vals = mkl_pardiso._onto_pattern(A.indptr, A.indices, B)
+        at = {}
+        for i in range(n):
+            for q in range(A.indptr[i], A.indptr[i + 1]):
+                at[i, int(A.indices[q])] = q
+        ref, outside = np.zeros(A.nnz), []
+        Bc = B.tocoo()
+        for i, j, v in zip(Bc.row.tolist(), Bc.col.tolist(), Bc.data.tolist(), strict=True):
+            if (i, j) in at:
+                ref[at[i, j]] = v
+            else:
+                outside.append((i, j, v))
+        assert np.array_equal(a, ref)
+        assert sorted(zip(rows.tolist(), cols.tolist(), vals.tolist(), strict=True)) == sorted(
+            outside
+        )

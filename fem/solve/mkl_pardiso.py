@@ -7,7 +7,8 @@ reach; this module calls the same ``pardiso`` entry point of the MKL runtime tha
 pypardiso loads (so no other dependency), with zero-based CSR (``iparm[34] = 1``: no
 index copies) of the upper triangle.
 
-Phases (MKL reference, "pardiso"): 12 = analysis + numerical factorisation, 33 = solve
+Phases (MKL reference, "pardiso"): 12 = analysis + numerical factorisation, 22 =
+numerical factorisation alone on the analysis in hand (the same ia / ja), 33 = solve
 with iterative refinement, −1 = release all memory.  ``iparm`` entries used (0-based):
 0 = 1 (not the defaults), 1 = ordering (2: METIS nested dissection, 3: parallel METIS),
 7 = iterative refinement steps, 9 = pivot perturbation 10^−k, 13 = perturbed pivots
@@ -223,6 +224,52 @@ class PardisoSPD:
         )
         return self
 
+    def refactorize(self, upper: sp.csr_matrix, drop_below: float = 0.0) -> bool:
+        """Factorise new values on the analysis in hand (phase 22: no ordering, no
+        symbolic factorisation) when ``upper``'s pattern lies within the analysed one; the
+        analysed entries ``upper`` lacks become explicit zeros.  Entries outside it with
+        ``|a_ij| ≤ drop_below √(a_ii a_jj)`` are left out (``info["dropped_entries"]``,
+        ``info["dropped_max"]``: the largest such ratio).  Returns False, changing
+        nothing, when others are outside (the caller then factorises afresh).
+
+        Why: the tangents of a Newton iteration share one pattern but for rounding noise
+        (entries that cancel to exactly zero in one state and not in the next), and the
+        analysis is about half of a factorisation (the solid ATHENA-2's reduced tangent,
+        433k unknowns: 7 s of 15 s).  ``upper`` ``(n, n)`` CSR upper triangle.
+        """
+        if not self._factored or upper.shape != self.upper.shape:
+            return False
+        if not upper.has_sorted_indices:
+            upper.sort_indices()
+        dropped, worst = 0, 0.0
+        if np.array_equal(upper.indptr, self._ia) and np.array_equal(upper.indices, self._ja):
+            a = upper.data
+        else:
+            onto = _onto_pattern(self._ia, self._ja, upper)
+            if onto is None:
+                return False
+            a, rows, cols, vals = onto
+            if vals.size:
+                d = np.abs(upper.diagonal())
+                ratio = np.abs(vals) / np.maximum(np.sqrt(d[rows] * d[cols]), 1e-300)
+                worst = float(ratio.max())
+                if not worst <= drop_below:
+                    return False
+                dropped = int(vals.size)
+        a = np.ascontiguousarray(a, dtype=self._dtype)
+        self._a, self.upper = a, upper
+        self._call(22)
+        ip = self._iparm
+        self.info.update(
+            peak_factor_kib=int(ip[15] + ip[16]),
+            perturbed_pivots=int(ip[13]),
+            negative_pivots=int(ip[22]),
+            analysis_reused=self.info.get("analysis_reused", 0) + 1,
+            dropped_entries=dropped,
+            dropped_max=worst,
+        )
+        return True
+
     def solve(self, b: np.ndarray) -> np.ndarray:
         """``K⁻¹ b`` for ``b`` ``(n,)`` or ``(n, k)`` (float64 in and out; float32 inside in
         single precision)."""
@@ -244,3 +291,62 @@ class PardisoSPD:
             self.free()
         except Exception:  # at interpreter exit the library may be gone already
             pass
+
+
+# Newton's tangents differ in a few rows (the solid ATHENA-2: 1,684 of 433k); beyond this
+# share the pattern has changed and a fresh analysis is due anyway
+_MOST_ROWS_DIFFER = 0.05
+
+
+def _onto_pattern(ia: np.ndarray, ja: np.ndarray, m: sp.csr_matrix):
+    """``m``'s values on the sorted CSR pattern ``(ia, ja)``, ``(ja.size,)``, zeros where
+    ``m`` has no entry, and ``m``'s entries outside that pattern as (rows, columns,
+    values); None when more than ``_MOST_ROWS_DIFFER`` of the rows differ.
+
+    Rows with the same columns in both are copied slice by slice (runs of them between
+    differing rows: one memory copy each); the differing rows are those whose counts
+    differ or whose columns do (compared entry by entry within the runs of equal
+    counts, where the entries align), and their entries are matched by a search of
+    their keys.
+    """
+    n = ia.size - 1
+    a = np.zeros(ja.size, m.data.dtype)
+    cnt_new, cnt_old = np.diff(m.indptr), np.diff(ia)
+    empty = np.zeros(0, np.int64)
+
+    def runs(differ):  # the runs of rows not flagged: [starts[i], ends[i])
+        edge = np.flatnonzero(np.diff(np.concatenate([[1], differ.view(np.int8), [1]])))
+        return edge[0::2].tolist(), edge[1::2].tolist()
+
+    # within a run of rows with equal counts the entries align: compare them directly
+    differ = cnt_new != cnt_old
+    bad = [empty]
+    for r0, r1 in zip(*runs(differ), strict=True):
+        lo, hi = int(ia[r0]), int(ia[r1])
+        neq = ja[lo:hi] != m.indices[m.indptr[r0] : m.indptr[r1]]
+        if neq.any():
+            bad.append(np.searchsorted(ia, lo + np.flatnonzero(neq), side="right") - 1)
+    differ[np.concatenate(bad)] = True
+    if differ.sum() > _MOST_ROWS_DIFFER * max(n, 1):
+        return None
+    starts, ends = runs(differ)
+    for r0, r1 in zip(starts, ends, strict=True):
+        a[ia[r0] : ia[r1]] = m.data[m.indptr[r0] : m.indptr[r1]]
+    rows = np.flatnonzero(differ)
+    if rows.size == 0:
+        return a, empty, empty, np.zeros(0)
+
+    def entries(ptr, r):  # the positions of rows r's entries, and their rows
+        c = np.diff(ptr)[r]
+        at = np.repeat(ptr[r] - np.concatenate([[0], np.cumsum(c)[:-1]]), c)
+        return at + np.arange(c.sum()), np.repeat(r, c)
+
+    old_at, old_r = entries(ia, rows)
+    new_at, new_r = entries(m.indptr, rows)
+    have = old_r * n + ja[old_at]  # sorted: rows ascending, columns within
+    want = new_r * n + m.indices[new_at]
+    p = np.minimum(np.searchsorted(have, want), max(have.size - 1, 0))
+    found = have[p] == want if have.size else np.zeros(want.size, bool)
+    a[old_at[p[found]]] = m.data[new_at[found]]
+    out = new_at[~found]
+    return a, new_r[~found], m.indices[out], m.data[out]

@@ -69,7 +69,9 @@ times their elastic strain.  A run passes its linear solution as
 ``start``: the first increment begins there, not at zero (the first iteration from zero
 computes nearly that state again).  Each connector keeps the pivot DOFs of its locked
 equations from one iteration to the next while they stay well conditioned, so that the
-reduced unknowns, and with them the factorisation, last.  A constraint conflict at an
+reduced unknowns, and with them the factorisation, last; a fresh tangent on the same
+pattern is factorised on the PARDISO ordering and symbolic factorisation in hand (half of
+a factorisation's time on the solid ATHENA-2).  A constraint conflict at an
 iterate (a diverged state can turn a connector's frame onto a motion its ends' other
 constraints hold) cuts the increment back.
 
@@ -134,7 +136,9 @@ class NonlinearSolution:
         history: one entry per accepted increment: ``{t, iterations, residuals,
             increments, gaps, factorisations}`` (relative norms per iteration), with
             ``undone``: the iterations (from 1) that undid the step before them, where
-            a step on a kept factorisation raised the residual.
+            a step on a kept factorisation raised the residual, and ``analyses_reused``:
+            how many of its factorisations took the ordering and symbolic factorisation
+            of the one before (PARDISO, the pattern unchanged), where any did.
         cutbacks: how many times an increment was halved.
         factorisations: how many tangents were factorised in all.
     """
@@ -592,7 +596,7 @@ def solve_nonlinear(
     if start is not None and np.shape(start) != (dm.n_dofs,):
         raise ValueError(f"start: {np.shape(start)} values for {dm.n_dofs} DOFs")
     t, dt, cutbacks, history, n_fact = 0.0, 1.0 / increments, 0, [], 0
-    el = None
+    el, kept = None, None  # kept: the last factorisation, across increments
     # the DOFs the supports hold: their internal force (the reaction) scales the residual
     # of a step driven by prescribed displacements alone (no load to measure it by)
     held = np.unique(
@@ -672,17 +676,21 @@ def solve_nonlinear(
                     if extra is not None:
                         K = K + extra
                 Kr = reduce_matrix(K, el)
-                method = "superlu" if Kr.shape[0] < 20_000 else "pardiso"
+                method = "superlu" if Kr.shape[0] < solvers.SMALL_SYSTEM else "pardiso"
                 if method == "superlu":  # PARDISO reads the upper triangle alone
                     Kr = 0.5 * (Kr + Kr.T)  # the offset stiffness is symmetrised already
-                fac = None  # one factor in memory at a time
+                # the last factor, given up: its PARDISO analysis serves this tangent when
+                # the pattern holds (the solid ATHENA-2: 8 s of a 15 s factorisation)
+                fac = None
                 try:
-                    fac = solvers.factorize(Kr, method)
+                    fac = kept = solvers.factorize(Kr, method, reuse=kept)
                 except SolverError:  # an indefinite tangent (past a limit point): cut back
                     its["residuals"].append(float("inf"))
                     break
                 retained, tangent_r = el.retained, rel_r
                 its["factorisations"] += 1
+                if "analysis_reused" in fac.info:
+                    its["analyses_reused"] = its.get("analyses_reused", 0) + 1
             last_r = rel_r
             # du = T dz + g: the particular part g (the supports' remaining prescribed
             # increments, the connectors' gaps put on their pivot DOFs) loads the retained
@@ -710,6 +718,11 @@ def solve_nonlinear(
                     f"nlgeom t = {t_new:.4g}, iteration {len(its['residuals'])}: residual "
                     f"{rel_r:.2e}, increment {rel_u:.2e}, connector gap {gap:.2e}"
                     + (", tangent factorised" if its["factorisations"] and fac_new else "")
+                    + (
+                        " (on the ordering in hand)"
+                        if fac_new and "analysis_reused" in fac.info
+                        else ""
+                    )
                     + (
                         f" (the step before raised the residual to {rose:.2e} on the factor in "
                         "hand: undone)"

@@ -274,6 +274,7 @@ def factorize(
     near_null: np.ndarray | None = None,
     rtol: float = 1e-10,
     coarse: sp.csr_matrix | None = None,
+    reuse: Factorization | None = None,
 ) -> Factorization:
     """Factorise (or set up AMG / p-multigrid for) the SPD matrix ``K`` ``(n, n)``.
 
@@ -282,14 +283,32 @@ def factorize(
         rtol: relative residual for the iterative path.
         coarse: ``(n, n_coarse)`` p-multigrid prolongation (:func:`fem.solve.pmg.prolongation`);
             lets ``auto`` choose ``pmg``, and makes ``amg`` coarsen to it first.
+        reuse: a PARDISO factorisation of a matrix of K's size, given up to this one: when
+            K's pattern lies within the one it analysed (but for entries below
+            ``REUSE_DROP_BELOW``), its ordering and symbolic factorisation serve K
+            (numerical factorisation alone, in its memory: ``info["analysis_reused"]``);
+            else it is freed first.  Newton's tangents.
     """
     K = sp.csr_matrix(K)
     m = choose(K, method, None if coarse is None else coarse.shape[1])
     t = time.perf_counter()
     f = Factorization(m, K, {"rtol": rtol})
+    kept = None if reuse is None else reuse._impl
+    if reuse is not None:
+        reuse._impl = None  # given up: one factor in memory at a time
+    upper = None
     if m in ("pardiso", "mixed"):
         upper = sp.triu(K, format="csr")
         upper.sort_indices()
+    if m == "pardiso" and _is_double_pardiso(kept) and _refactorized(kept, upper):
+        f._impl, f._upper = kept, upper
+        f.info.update(kept.info)
+        f.info["factorize_s"] = time.perf_counter() - t
+        return f
+    if kept is not None and hasattr(kept, "free"):
+        kept.free()
+    del kept
+    if m in ("pardiso", "mixed"):
         try:
             f._impl = _pardiso_factor(upper, single=m == "mixed")
         except SolverError as exc:
@@ -353,6 +372,30 @@ def factorize(
         raise SolverError(f"unknown solver {m!r}: use auto, pardiso, mixed, pmg, amg or superlu")
     f.info["factorize_s"] = time.perf_counter() - t
     return f
+
+
+def _is_double_pardiso(impl) -> bool:
+    from fem.solve.mkl_pardiso import PardisoSPD
+
+    return isinstance(impl, PardisoSPD) and not impl.single
+
+
+# Entries of a matrix outside the pattern of the analysis it reuses, at most this
+# fraction of √(a_ii a_jj), are left out of its factorisation: rounding noise where a
+# value cancels to exactly zero in one state and not in the next (the solid ATHENA-2's
+# tangents: ~7,000 such entries of 37M, the largest 8e-16).  Four orders below what the
+# direct solves resolve (their residual: 1e-12 at best), and the refinement in
+# Factorization.solve, on the matrix itself, removes what is left.
+REUSE_DROP_BELOW = 1e-12
+
+
+def _refactorized(impl, upper: sp.csr_matrix) -> bool:
+    try:
+        return impl.refactorize(upper, drop_below=REUSE_DROP_BELOW)
+    except OutOfMemory:
+        raise
+    except SolverError as exc:  # a zero pivot: not positive definite, as in phase 12
+        raise SolverError(f"PARDISO factorisation failed: {exc}") from exc
 
 
 def _amg_solve(f: Factorization, b: np.ndarray, rtol: float, maxiter: int) -> np.ndarray:
