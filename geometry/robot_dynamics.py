@@ -95,7 +95,7 @@ def extras_with_dynamics(case, label: str, inner=None):
         d = dynamics(case)
         more, md = {**more, **d}, md + dynamics_markdown(d["dynamics"], label)
         # the nonlinear step, linear and nonlinear side by side: on the same beam model, or
-        # (structure.nonlinear: own) on the run's own model, 1-5 minutes more if solid
+        # (structure.nonlinear: own) on the run's own model, 40 s to 2 minutes more if solid
         if case.structure.nonlinear == "own" and model is not None:
             n = nonlinear_tip(model, solution, "tip")
             n["nonlinear"]["model"] = (

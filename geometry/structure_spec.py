@@ -454,8 +454,8 @@ class StructureSpec(_Strict):
         "beam",
         description="which model gives the report's nonlinear tip displacement (issue 13): "
         "beam (the beam-fidelity model at the pose, about a second) or own (the run's own "
-        "model, one increment; for the solid models about 1.5 minutes more for ATHENA-1 "
-        "and 3-5 for ATHENA-2)",
+        "model, one increment; for the solid models about 40 s more for ATHENA-1 and 2 "
+        "minutes for ATHENA-2 at their default meshes)",
     )
     bodies: dict[Role, BodySpec] = Field(
         description="section and material by body role (roles not named keep their defaults)",

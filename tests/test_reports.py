@@ -276,3 +276,33 @@ def test_pictures_keep_the_analysis_note_when_the_run_warns(tmp_path):
     assert len(captions) == 2
     assert all("linear static step" in c for c in captions)
     assert not any(w in c for w in res["warnings"] for c in captions)
+
+
+def test_the_appendix_gives_each_value_its_own_unit():
+    """Each row of the appendix carries the unit of that value, not of its whole entry:
+    the units stated by the names (``frequencies_Hz``, ``K_axis_N_per_mm``), a buckling
+    factor dimensionless beside frequencies in Hz, an iteration count none, and members
+    that share their entry's units keep them (a connector's force, "N, N·mm")."""
+    from fem.output.report import appendix
+
+    res = {
+        "dynamics": {"frequencies_Hz": [65.2], "buckling_factors": [33.8], "unknowns": 1314},
+        "nonlinear": {"tip_displacement_mm": [0.0, 0.0, 1.0], "iterations": 3},
+        "stiffness_map": {"K_axis_N_per_mm": {"min": 1.0, "softest_at_mm": [0, 0, 0]}},
+        "connector_forces": {"R1R": [0.0] * 6},
+        "tip_stiffness": {"principal_rotational_Nmm_per_rad": [1.0], "stiffness": [[1.0]]},
+    }
+    (table,) = appendix(res).blocks
+    unit = {key: u for key, _, u in table.rows}
+    assert unit == {
+        "dynamics.frequencies_Hz": "Hz",
+        "dynamics.buckling_factors": "-",
+        "dynamics.unknowns": "",
+        "nonlinear.tip_displacement_mm": "mm",
+        "nonlinear.iterations": "",
+        "stiffness_map.K_axis_N_per_mm.min": "N/mm",
+        "stiffness_map.K_axis_N_per_mm.softest_at_mm": "mm",
+        "connector_forces.R1R": "N, N·mm",
+        "tip_stiffness.principal_rotational_Nmm_per_rad": "N·mm/rad",
+        "tip_stiffness.stiffness": "N/mm, N·mm/rad",
+    }

@@ -26,7 +26,7 @@ from fem.output.document import (
     to_html,
     to_markdown,
 )
-from fem.output.results import RESULT_KEYS, Results
+from fem.output.results import RESULT_KEYS, SUB_UNITS, Results
 
 # the self-check thresholds of fem.solve.analysis (DESIGN.md "Every run checks ...")
 EQUILIBRIUM_LIMIT = 1e-6
@@ -560,12 +560,53 @@ def _flatten(v: Any, key: str = "") -> list[tuple[str, str]]:
     return [(key, json.dumps(v, ensure_ascii=False))]
 
 
+# name endings that state a unit (``frequencies_Hz``, ``K_axis_N_per_mm``), compound first
+_UNIT_SUFFIXES = (
+    ("_N_per_mm", "N/mm"),
+    ("_Nmm_per_rad", "N·mm/rad"),
+    ("_Nmm", "N·mm"),
+    ("_mJ", "mJ"),
+    ("_mm", "mm"),
+    ("_MPa", "MPa"),
+    ("_Hz", "Hz"),
+    ("_percent", "%"),
+    ("_kg", "kg"),
+    ("_N", "N"),
+    ("_s", "s"),
+    ("_deg", "°"),
+    ("_rad", "rad"),
+)
+
+
+def _named_unit(name: str) -> str | None:
+    if f"_{name}" in dict(_UNIT_SUFFIXES):  # a key that is a unit (``parts.l4.mm``)
+        return dict(_UNIT_SUFFIXES)[f"_{name}"]
+    return next((u for suf, u in _UNIT_SUFFIXES if name.endswith(suf) and name != suf), None)
+
+
+def _row_units(flat: list[tuple[str, str]], family: str, family_unit: str) -> list[str]:
+    """The unit of each flattened key of the results entry ``family``: the one
+    :data:`fem.output.results.SUB_UNITS` gives its member, else the one the nearest name
+    below the entry states (``dynamics.frequencies_Hz``,
+    ``stiffness_map.K_axis_N_per_mm.min``), else the entry's units (a nested value's
+    parts share them: ``connector_forces.R1R``, "N, N·mm")."""
+    sub = SUB_UNITS.get(family, {})
+    out = []
+    for key, _ in flat:
+        parts = key.split(".")[1:]
+        named = next((u for c in reversed(parts) if (u := _named_unit(c))), None)
+        out.append(sub.get(parts[0], named) if parts and parts[0] in sub else named)
+    return [family_unit if u is None else u for u in out]
+
+
 def appendix(res: dict) -> Details:
-    """Every ``results.json`` value exactly as written (the contract, with its units)."""
+    """Every ``results.json`` value exactly as written (the contract, with its units: a
+    nested value's own where its name states it)."""
     rows = []
     for k, v in res.items():
-        unit = RESULT_KEYS.get(k, ("", ""))[0]
-        rows += [(key, value, unit) for key, value in _flatten(v, k)]
+        flat = _flatten(v, k)
+        units = _row_units(flat, k, RESULT_KEYS.get(k, ("", ""))[0])
+        rows += [(key, value, u) for (key, value), u in zip(flat, units, strict=True)]
     return Details(
         f"Every results.json value ({len(rows)})",
         (Table(("key", "value", "unit"), tuple(rows)),),

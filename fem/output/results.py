@@ -199,6 +199,37 @@ RESULT_KEYS: dict[str, tuple[str, str]] = {
         "von_mises_peak_behaviour}; applies false when no level is this model",
     ),
 }
+
+# The units of an entry's members where they differ from the entry's and the member's
+# name does not state them (``dynamics.frequencies_Hz`` does): the report's appendix.
+SUB_UNITS: dict[str, dict[str, str]] = {
+    "dynamics": {
+        "buckling_factors": "-",
+        "lowest_buckling_factor": "-",
+        "zero_modes": "",
+        "unknowns": "",
+        "model": "",
+    },
+    "tip_stiffness": {
+        "direction": "",
+        "dofs": "",
+        "free_components": "",
+        "lateral_directions": "",
+        "positive_definite": "",
+        "principal_rotational_axes": "",
+        "principal_translational_directions": "",
+        "self_check": "-",
+        "symmetry_error": "-",
+        "units": "",
+    },
+    "nonlinear": {
+        "iterations": "",
+        "factorisations": "",
+        "final_residual": "-",
+        "step": "",
+        "model": "",
+    },
+}
 """Every key a ``results.json`` may hold: (unit, meaning); docs/results.md is generated from it."""
 
 
