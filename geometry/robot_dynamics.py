@@ -83,8 +83,9 @@ def dynamics_markdown(d: dict[str, Any], label: str) -> str:
 
 def extras_with_dynamics(case, label: str, inner=None):
     """``extras(folder, images, model, solution)`` that runs ``inner`` (the stiffness map,
-    or None), then :func:`dynamics` and the nonlinear step on the same beam model, or on
-    the run's own ``model`` (``structure.nonlinear: own``; :mod:`geometry.robot_nonlinear`);
+    or None), then :func:`dynamics` on the beam model and the nonlinear step on the same
+    beam model (``structure.nonlinear: beam``, the default), or on the run's own ``model``
+    (``own``; :mod:`geometry.robot_nonlinear`) with the beam model's where that fails;
     returns (pictures, results entries, Markdown)."""
 
     def extras(folder: Path, images: bool, model=None, solution=None):
@@ -94,17 +95,24 @@ def extras_with_dynamics(case, label: str, inner=None):
         pics, more, md = inner(folder, images) if inner is not None else ([], {}, "")
         d = dynamics(case)
         more, md = {**more, **d}, md + dynamics_markdown(d["dynamics"], label)
-        # the nonlinear step, linear and nonlinear side by side: on the same beam model, or
-        # (structure.nonlinear: own) on the run's own model, 40 s to 2 minutes more if solid
+        # the nonlinear step, linear and nonlinear side by side: on the run's own model
+        # (structure.nonlinear: own; 40 s to 2 minutes more if solid), or on the beam model
+        # (beam, or where the own model's step fails: a number, with the reason)
+        own = None
         if case.structure.nonlinear == "own" and model is not None:
-            n = nonlinear_tip(model, solution, "tip")
-            n["nonlinear"]["model"] = (
+            own = nonlinear_tip(model, solution, "tip")
+            own["nonlinear"]["model"] = (
                 f"the run's own {case.structure.fidelity} model ({solution.u.size:,} DOFs)"
             )
+        if own is not None and "skipped" not in own["nonlinear"]:
+            n = own
         else:
             beams = beam_model_at_pose(case)
             n = nonlinear_tip(beams, analyse(beams, "auto", recover_stresses=False), "tip")
             n["nonlinear"]["model"] = d["dynamics"]["model"]
+            if own is not None:
+                why = own["nonlinear"]["skipped"]
+                n["nonlinear"]["model"] += f" (the run's own model's step failed: {why})"
         more, md = {**more, **n}, md + nonlinear_markdown(n["nonlinear"], label)
         return pics, more, md
 

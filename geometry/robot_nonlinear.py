@@ -2,21 +2,23 @@
 item 4).
 
 The paper ran "a static nonlinear step" in Abaqus; the main job's step is linear.  The
-robot's beam-fidelity model at the same pose (the one its frequencies come from,
-:mod:`geometry.robot_dynamics`) is solved linear and geometrically nonlinear by
-:func:`fem.solve.nonlinear.solve_nonlinear`: corotational beams, the couplings' rigid
-offsets and the connectors' frames turning with their reference points,
-the load (30 N along the instrument and gravity) fixed in direction.  The difference
-says whether the linear step the table reports is adequate for the robot under its
-working load.  One load increment, from the linear solution (``start``: the linear step
-is solved anyway), so the first tangent is the one there (see the solver's module).
+robot's beam-fidelity model at the same pose (``structure.nonlinear: beam``, the
+default: the one its frequencies come from, :mod:`geometry.robot_dynamics`) or the run's
+own model (``own``: the solid model the table reports) is solved linear and
+geometrically nonlinear by :func:`fem.solve.nonlinear.solve_nonlinear`: total
+Lagrangian solids or corotational beams, the couplings' rigid offsets and the
+connectors' frames turning with their reference points, the load (30 N along the
+instrument and gravity) fixed in direction.  The difference says whether the linear
+step the table reports is adequate for the robot under its working load.  One load
+increment, from the linear solution (``start``: the linear step is solved anyway), so
+the first tangent is the one there (see the solver's module).
 
 A model the nonlinear step cannot take (a kinematic coupling on some translations only)
-gets the reason instead of a number.  The solid models converge too, from the run's own
-``model.yaml`` with ``step.nlgeom`` (README, "The solid robots take the nonlinear
-step"), within 0.07 points of this number, at 43 s (ATHENA-1) to 156 s (ATHENA-2 at size
-factor 1.19) more: ATHENA-2's would take its run past the main job's five minutes.
-"""
+gets the reason instead of a number.  On the solid models the step adds 41 s
+(ATHENA-1) and 116 s (ATHENA-2) at their default meshes (measured 2026-12-23), and
+ATHENA-2's run of it peaked at 8.0 GiB (at size factor 1.19), past the main job's 8 GB
+(issue 8), so the beam model is the default; the two models agree within 0.07 points
+(README, "The solid robots take the nonlinear step")."""
 
 from __future__ import annotations
 

@@ -454,8 +454,9 @@ class StructureSpec(_Strict):
         "beam",
         description="which model gives the report's nonlinear tip displacement (issue 13): "
         "beam (the beam-fidelity model at the pose, about a second) or own (the run's own "
-        "model, one increment; for the solid models about 40 s more for ATHENA-1 and 2 "
-        "minutes for ATHENA-2 at their default meshes)",
+        "model, one increment, the paper's kind of step; for the solid models about 40 s "
+        "more for ATHENA-1 and 2 minutes for ATHENA-2 at their default meshes, and ATHENA-2's "
+        "run of it peaked at 8 GiB; where it fails, the beam model's, with the reason)",
     )
     bodies: dict[Role, BodySpec] = Field(
         description="section and material by body role (roles not named keep their defaults)",

@@ -65,6 +65,48 @@ def test_the_nonlinear_step_on_the_runs_own_model(robot_run, tmp_path):
     assert own["difference_percent"] == pytest.approx(default["difference_percent"], abs=1e-5)
 
 
+def test_where_the_own_models_step_fails_the_beam_model_gives_the_number(tmp_path, monkeypatch):
+    """A nonlinear step the run's own model cannot take (here: made to fail) does not
+    leave the report without a number: the beam model's is reported, and the record says
+    why.  The reference is the ``structure.nonlinear: beam`` run's number."""
+    import geometry.robot_nonlinear as rn
+
+    real = rn.nonlinear_tip
+    calls = []
+
+    def first_fails(model, linear, tip):
+        calls.append(model)
+        if len(calls) == 1:  # the run's own model, asked first
+            return {"nonlinear": {"skipped": "nlgeom: the increment did not converge"}}
+        return real(model, linear, tip)
+
+    monkeypatch.setattr(rn, "nonlinear_tip", first_fails)
+    run(
+        CASES / "athena1.yaml",
+        tmp_path / "a",
+        [*BEAM, "structure.nonlinear=own"],
+        quiet=True,
+        images=False,
+    )
+    got = json.loads((tmp_path / "a" / "results.json").read_text())["nonlinear"]
+    monkeypatch.setattr(rn, "nonlinear_tip", real)
+    run(
+        CASES / "athena1.yaml",
+        tmp_path / "b",
+        [*BEAM, "structure.nonlinear=beam"],
+        quiet=True,
+        images=False,
+    )
+    beam = json.loads((tmp_path / "b" / "results.json").read_text())["nonlinear"]
+    assert len(calls) == 2
+    assert got["tip_displacement_mm"] == pytest.approx(beam["tip_displacement_mm"], rel=1e-12)
+    assert got["model"].startswith("the beam-fidelity model")
+    assert (
+        "the run's own model's step failed: nlgeom: the increment did not converge" in got["model"]
+    )
+    assert "step failed" in (tmp_path / "a" / "report.md").read_text()
+
+
 def test_robot_reactions_balance_tip_force_and_weight(robot_run):
     # independent of the solve: weight from the reported masses, the force from the case
     arch, _, res = robot_run

@@ -163,8 +163,10 @@ RESULT_KEYS: dict[str, tuple[str, str]] = {
     ),
     "nonlinear": (
         "mm, %",
-        "robot cases: the beam-fidelity model at the same pose solved linear and "
-        "geometrically nonlinear (NLGEOM, loads fixed in direction): {model, "
+        "robot cases: the beam-fidelity model at the same pose (structure.nonlinear: beam, "
+        "the default, or where the own model's step fails) or the run's own model (own) "
+        "solved linear and geometrically nonlinear (NLGEOM, loads fixed in direction): {model "
+        "(which one, and why the beam model where the own one failed), "
         "tip_displacement_mm, tip_displacement_linear_mm, difference_percent "
         "(of the magnitudes), difference_vector_percent (|δ_nl − δ_lin| / |δ_lin|), "
         "iterations, factorisations, final_residual, step}, or {skipped: why}",
