@@ -80,24 +80,15 @@ def test_where_the_own_models_step_fails_the_beam_model_gives_the_number(tmp_pat
             return {"nonlinear": {"skipped": "nlgeom: the increment did not converge"}}
         return real(model, linear, tip)
 
+    def nonlinear_of(folder: str, which: str) -> dict:  # a beam run's results → nonlinear
+        overrides = [*BEAM, f"structure.nonlinear={which}"]
+        run(CASES / "athena1.yaml", tmp_path / folder, overrides, quiet=True, images=False)
+        return json.loads((tmp_path / folder / "results.json").read_text())["nonlinear"]
+
     monkeypatch.setattr(rn, "nonlinear_tip", first_fails)
-    run(
-        CASES / "athena1.yaml",
-        tmp_path / "a",
-        [*BEAM, "structure.nonlinear=own"],
-        quiet=True,
-        images=False,
-    )
-    got = json.loads((tmp_path / "a" / "results.json").read_text())["nonlinear"]
+    got = nonlinear_of("a", "own")
     monkeypatch.setattr(rn, "nonlinear_tip", real)
-    run(
-        CASES / "athena1.yaml",
-        tmp_path / "b",
-        [*BEAM, "structure.nonlinear=beam"],
-        quiet=True,
-        images=False,
-    )
-    beam = json.loads((tmp_path / "b" / "results.json").read_text())["nonlinear"]
+    beam = nonlinear_of("b", "beam")
     assert len(calls) == 2
     assert got["tip_displacement_mm"] == pytest.approx(beam["tip_displacement_mm"], rel=1e-12)
     assert got["model"].startswith("the beam-fidelity model")
