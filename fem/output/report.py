@@ -578,9 +578,12 @@ _UNIT_SUFFIXES = (
 )
 
 
+_UNIT_OF_SUFFIX = dict(_UNIT_SUFFIXES)
+
+
 def _named_unit(name: str) -> str | None:
-    if f"_{name}" in dict(_UNIT_SUFFIXES):  # a key that is a unit (``parts.l4.mm``)
-        return dict(_UNIT_SUFFIXES)[f"_{name}"]
+    if f"_{name}" in _UNIT_OF_SUFFIX:  # a key that is a unit (``parts.l4.mm``)
+        return _UNIT_OF_SUFFIX[f"_{name}"]
     return next((u for suf, u in _UNIT_SUFFIXES if name.endswith(suf) and name != suf), None)
 
 

@@ -307,7 +307,7 @@ def factorize(
         return f
     if kept is not None and hasattr(kept, "free"):
         kept.free()
-    del kept
+    del kept  # its arrays (the analysed matrix's values) go before the new factor is made
     if m in ("pardiso", "mixed"):
         try:
             f._impl = _pardiso_factor(upper, single=m == "mixed")
