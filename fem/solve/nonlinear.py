@@ -681,7 +681,6 @@ def solve_nonlinear(
                     Kr = 0.5 * (Kr + Kr.T)  # the offset stiffness is symmetrised already
                 # the last factor, given up: its PARDISO analysis serves this tangent when
                 # the pattern holds (the solid ATHENA-2: 8 s of a 15 s factorisation)
-                fac = None
                 try:
                     fac = kept = solvers.factorize(Kr, method, reuse=kept)
                 except SolverError:  # an indefinite tangent (past a limit point): cut back
